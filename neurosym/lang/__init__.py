@@ -1,0 +1,1 @@
+"""The two languages of neurosym: goals (``.g``) and domains (``.pddl``)."""

@@ -1,0 +1,253 @@
+"""Scenes: DESIGN.md's ``.npz`` format, validated, plus the per-segment sampling
+the encoder needs.
+
+A scene file comes from outside (a robot, a colleague's simulator), so it is
+loaded with ``allow_pickle=False``, size-capped, and checked key by key; every
+problem is reported as a :class:`~neurosym.errors.SceneError` naming the file,
+the key and what was expected.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from neurosym.errors import SceneError
+from neurosym.relations import Boxes, boxes_from_points
+
+#: Largest scene file accepted (bytes); a partial view has thousands of points, not millions.
+MAX_SCENE_BYTES = 256 * 1024 * 1024
+#: Largest number of points accepted in one scene.
+MAX_POINTS = 5_000_000
+NAME_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+KINDS = ("object", "environment")
+REQUIRED_KEYS = ("points", "segment", "names")
+
+
+@dataclass
+class Scene:
+    """One observation: world-frame points, their segment ids, segment names.
+
+    ``kind`` (``object``/``environment``) and ``types`` (a domain type per
+    segment, e.g. ``shelf_layer``) are optional; ``extra`` keeps every other key
+    of the file (``sim``, camera, ...) untouched so that a scene round-trips.
+    A segment listed in ``names`` with no points is unobserved in this view.
+    """
+
+    points: np.ndarray
+    segment: np.ndarray
+    names: tuple[str, ...]
+    rgb: np.ndarray | None = None
+    kind: tuple[str, ...] | None = None
+    types: tuple[str, ...] | None = None
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    path: str | None = None
+
+    @property
+    def num_segments(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    def segment_points(self, i: int) -> np.ndarray:
+        return self.points[self.segment == i]
+
+    @property
+    def point_counts(self) -> np.ndarray:
+        return np.bincount(self.segment, minlength=self.num_segments)
+
+    @property
+    def observed(self) -> np.ndarray:
+        """(S,) bool: the segment has points in this view."""
+        return self.point_counts > 0
+
+    @property
+    def unobserved_names(self) -> tuple[str, ...]:
+        return tuple(n for n, seen in zip(self.names, self.observed) if not seen)
+
+    def boxes(self) -> Boxes:
+        return boxes_from_points(self.points, self.segment, self.num_segments)
+
+    def movable(self) -> np.ndarray | None:
+        """(S,) bool from the ``kind`` key, or None where the scene does not say."""
+        if self.kind is None:
+            return None
+        return np.array([k == "object" for k in self.kind])
+
+    def sim_state(self) -> dict | None:
+        """The simulator's recreation record (``sim`` key, JSON), if present."""
+        if "sim" not in self.extra:
+            return None
+        try:
+            return json.loads(str(self.extra["sim"]))
+        except json.JSONDecodeError as exc:
+            raise SceneError(f"{self.path}: key 'sim' is not valid JSON ({exc}).") from None
+
+
+def _fail(path: str, message: str) -> SceneError:
+    return SceneError(f"{path}: {message}")
+
+
+def _unicode_tuple(path: str, data: dict, key: str, count: int | None) -> tuple[str, ...]:
+    arr = data[key]
+    if arr.dtype.kind != "U" or arr.ndim != 1:
+        raise _fail(path, f"key '{key}' must be a 1-D unicode array, got {arr.dtype} {arr.shape}.")
+    if count is not None and len(arr) != count:
+        raise _fail(path, f"key '{key}' has {len(arr)} entries but 'names' has {count}.")
+    return tuple(str(x) for x in arr)
+
+
+def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
+    """Build a Scene from raw arrays, checking DESIGN.md's format."""
+    for key in REQUIRED_KEYS:
+        if key not in data:
+            raise _fail(path, f"missing key '{key}' (a scene needs {', '.join(REQUIRED_KEYS)}).")
+    points, segment = data["points"], data["segment"]
+    if points.dtype != np.float32 or points.ndim != 2 or points.shape[1] != 3:
+        raise _fail(path, f"key 'points' must be float32 (N, 3), got {points.dtype} {points.shape}.")
+    if len(points) > MAX_POINTS:
+        raise _fail(path, f"key 'points' has {len(points)} points, more than the cap {MAX_POINTS}.")
+    if not np.isfinite(points).all():
+        bad = int(np.argwhere(~np.isfinite(points))[0, 0])
+        raise _fail(path, f"key 'points' holds NaN or inf (first at point {bad}).")
+    if segment.dtype != np.int32 or segment.shape != (len(points),):
+        raise _fail(
+            path,
+            f"key 'segment' must be int32 ({len(points)},) like 'points', "
+            f"got {segment.dtype} {segment.shape}.",
+        )
+    names = _unicode_tuple(path, data, "names", None)
+    for i, name in enumerate(names):
+        if not NAME_PATTERN.match(name):
+            raise _fail(path, f"segment {i} has name {name!r}; names match [A-Za-z_][A-Za-z0-9_]*.")
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name in seen:
+            raise _fail(path, f"name {name!r} is used by segments {seen[name]} and {i}.")
+        seen[name] = i
+    if len(segment) and (segment.min() < 0 or segment.max() >= len(names)):
+        bad = int(segment.min() if segment.min() < 0 else segment.max())
+        raise _fail(path, f"key 'segment' holds index {bad}, outside [0, {len(names)}).")
+    rgb = data.get("rgb")
+    if rgb is not None and (rgb.dtype != np.uint8 or rgb.shape != points.shape):
+        raise _fail(path, f"key 'rgb' must be uint8 {points.shape}, got {rgb.dtype} {rgb.shape}.")
+    kind = None
+    if "kind" in data:
+        kind = _unicode_tuple(path, data, "kind", len(names))
+        for i, k in enumerate(kind):
+            if k not in KINDS:
+                raise _fail(path, f"segment {names[i]!r} has kind {k!r}; expected 'object' or 'environment'.")
+    types = _unicode_tuple(path, data, "types", len(names)) if "types" in data else None
+    known = set(REQUIRED_KEYS) | {"rgb", "kind", "types"}
+    extra = {k: v for k, v in data.items() if k not in known}
+    return Scene(points, segment, names, rgb, kind, types, extra, path)
+
+
+def load_scene(path: str | os.PathLike) -> Scene:
+    """Read and validate a scene file; never unpickles."""
+    p = str(path)
+    try:
+        size = os.path.getsize(p)
+    except OSError as exc:
+        raise _fail(p, f"cannot read the scene file ({exc.strerror}).") from None
+    if size > MAX_SCENE_BYTES:
+        raise _fail(p, f"file is {size} bytes, over the {MAX_SCENE_BYTES}-byte cap for scenes.")
+    try:
+        with np.load(p, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        raise _fail(p, f"not a readable .npz scene without pickled objects ({exc}).") from None
+    return validate(data, p)
+
+
+def scene_arrays(scene: Scene) -> dict[str, np.ndarray]:
+    """The scene as the arrays of its file."""
+    data: dict[str, np.ndarray] = dict(scene.extra)
+    data["points"] = np.asarray(scene.points, np.float32)
+    data["segment"] = np.asarray(scene.segment, np.int32)
+    data["names"] = np.array(scene.names, dtype=np.str_)
+    if scene.rgb is not None:
+        data["rgb"] = np.asarray(scene.rgb, np.uint8)
+    if scene.kind is not None:
+        data["kind"] = np.array(scene.kind, dtype=np.str_)
+    if scene.types is not None:
+        data["types"] = np.array(scene.types, dtype=np.str_)
+    return data
+
+
+def save_scene(scene: Scene, path: str | os.PathLike) -> None:
+    """Write a scene atomically: a reader never sees a half-written file."""
+    validate(scene_arrays(scene), str(path))
+    atomic_savez(path, scene_arrays(scene))
+
+
+def atomic_savez(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
+    """``np.savez_compressed`` through a temporary file renamed into place."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".npz")
+    os.close(fd)
+    try:
+        np.savez_compressed(tmp, **arrays)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def sample_points(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Exactly ``n`` points spread over a segment.
+
+    Farthest-point sampling (open3d) keeps thin parts such as a shelf's edge;
+    with fewer than ``n`` points the set is padded by drawing with replacement.
+    """
+    m = len(points)
+    if m == 0:
+        return np.zeros((n, 3), np.float32)
+    if m < n:
+        extra = rng.integers(0, m, size=n - m)
+        return np.concatenate([points, points[extra]]).astype(np.float32)
+    if m == n:
+        return points.astype(np.float32)
+    import open3d as o3d
+
+    start = int(rng.integers(0, m))
+    # open3d starts at index 0; rotating the array makes the start seed-dependent.
+    cloud = o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(np.roll(points, -start, axis=0).astype(np.float64))
+    )
+    down = cloud.farthest_point_down_sample(n)
+    return np.asarray(down.points, dtype=np.float32)
+
+
+def centred(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points relative to their centroid, and the centroid (fed to the encoder separately)."""
+    centroid = points.mean(axis=0) if len(points) else np.zeros(3, points.dtype)
+    return (points - centroid).astype(np.float32), centroid.astype(np.float32)
+
+
+def sample_segments(
+    scene: Scene, n: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-segment fixed-size samples for the encoder.
+
+    Returns ``(local, centroid, observed)``: (S, n, 3) centred points,
+    (S, 3) centroids and (S,) bool (segments without points are zeros).
+    """
+    rng = np.random.default_rng(seed)
+    s = scene.num_segments
+    local = np.zeros((s, n, 3), np.float32)
+    cent = np.zeros((s, 3), np.float32)
+    for i in range(s):
+        pts = scene.segment_points(i)
+        if len(pts):
+            local[i], cent[i] = centred(sample_points(pts, n, rng))
+    return local, cent, scene.observed
