@@ -76,10 +76,12 @@ class Diagnostic:
     span: Span | None
     message: str
     source: str = ""
+    severity: str = "warning"  # "warning": probably a mistake; "note": worth knowing
 
     def render(self) -> str:
         if self.span is None:
-            return f"{self.path}: warning: {self.message}"
+            return f"{self.path}: {self.severity}: {self.message}"
         block = caret_block(self.source, self.span)
-        head = f"{self.path}:{self.span.line}:{self.span.column}: warning: {self.message}"
+        where = f"{self.path}:{self.span.line}:{self.span.column}"
+        head = f"{where}: {self.severity}: {self.message}"
         return head + (f"\n{block}" if block else "")

@@ -64,7 +64,9 @@ def boxes_from_points(points: np.ndarray, segment: np.ndarray, num_segments: int
 def box_gap(boxes: Boxes) -> np.ndarray:
     """Euclidean distance between every pair of boxes, 0 where they overlap: (S, S)."""
     lo, hi = boxes.lo, boxes.hi
-    sep = np.maximum(0.0, np.maximum(lo[None, :, :] - hi[:, None, :], lo[:, None, :] - hi[None, :, :]))
+    ahead = lo[None, :, :] - hi[:, None, :]  # b starts after a ends
+    behind = lo[:, None, :] - hi[None, :, :]  # a starts after b ends
+    sep = np.maximum(0.0, np.maximum(ahead, behind))
     return np.linalg.norm(sep, axis=-1)
 
 
@@ -90,7 +92,7 @@ def relation_tensor(
     lo, hi = np.asarray(boxes.lo, float), np.asarray(boxes.hi, float)
     c = (lo + hi) / 2.0
     n = len(lo)
-    valid = ~np.isnan(lo).any(axis=1)
+    valid = ~(np.isnan(lo).any(axis=1) | np.isnan(hi).any(axis=1))
     lo = np.where(valid[:, None], lo, 0.0)
     hi = np.where(valid[:, None], hi, 0.0)
     c = np.where(valid[:, None], c, 0.0)

@@ -12,13 +12,11 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
-import zipfile
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from neurosym.atomic import atomic_output
 from neurosym.errors import SceneError
 from neurosym.relations import Boxes, boxes_from_points
 
@@ -71,7 +69,7 @@ class Scene:
 
     @property
     def unobserved_names(self) -> tuple[str, ...]:
-        return tuple(n for n, seen in zip(self.names, self.observed) if not seen)
+        return tuple(n for n, seen in zip(self.names, self.observed, strict=True) if not seen)
 
     def boxes(self) -> Boxes:
         return boxes_from_points(self.points, self.segment, self.num_segments)
@@ -89,7 +87,8 @@ class Scene:
         try:
             return json.loads(str(self.extra["sim"]))
         except json.JSONDecodeError as exc:
-            raise SceneError(f"{self.path}: key 'sim' is not valid JSON ({exc}).") from None
+            where = self.path or "<scene>"
+            raise SceneError(f"{where}: key 'sim' is not valid JSON ({exc}).") from None
 
 
 def _fail(path: str, message: str) -> SceneError:
@@ -112,7 +111,8 @@ def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
             raise _fail(path, f"missing key '{key}' (a scene needs {', '.join(REQUIRED_KEYS)}).")
     points, segment = data["points"], data["segment"]
     if points.dtype != np.float32 or points.ndim != 2 or points.shape[1] != 3:
-        raise _fail(path, f"key 'points' must be float32 (N, 3), got {points.dtype} {points.shape}.")
+        got = f"{points.dtype} {points.shape}"
+        raise _fail(path, f"key 'points' must be float32 (N, 3), got {got}.")
     if len(points) > MAX_POINTS:
         raise _fail(path, f"key 'points' has {len(points)} points, more than the cap {MAX_POINTS}.")
     if not np.isfinite(points).all():
@@ -127,11 +127,12 @@ def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
     names = _unicode_tuple(path, data, "names", None)
     for i, name in enumerate(names):
         if not NAME_PATTERN.match(name):
-            raise _fail(path, f"segment {i} has name {name!r}; names match [A-Za-z_][A-Za-z0-9_]*.")
+            pattern = "[A-Za-z_][A-Za-z0-9_]*"
+            raise _fail(path, f"key 'names': segment {i} has name {name!r}; names match {pattern}.")
     seen: dict[str, int] = {}
     for i, name in enumerate(names):
         if name in seen:
-            raise _fail(path, f"name {name!r} is used by segments {seen[name]} and {i}.")
+            raise _fail(path, f"key 'names': {name!r} is used by segments {seen[name]} and {i}.")
         seen[name] = i
     if len(segment) and (segment.min() < 0 or segment.max() >= len(names)):
         bad = int(segment.min() if segment.min() < 0 else segment.max())
@@ -144,10 +145,14 @@ def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
         kind = _unicode_tuple(path, data, "kind", len(names))
         for i, k in enumerate(kind):
             if k not in KINDS:
-                raise _fail(path, f"segment {names[i]!r} has kind {k!r}; expected 'object' or 'environment'.")
+                expected = "expected 'object' or 'environment'"
+                raise _fail(path, f"key 'kind': segment {names[i]!r} has kind {k!r}; {expected}.")
     types = _unicode_tuple(path, data, "types", len(names)) if "types" in data else None
     known = set(REQUIRED_KEYS) | {"rgb", "kind", "types"}
     extra = {k: v for k, v in data.items() if k not in known}
+    for key, value in extra.items():
+        if np.asarray(value).dtype.hasobject:  # np.savez would pickle it; load_scene refuses that
+            raise _fail(path, f"key '{key}' holds Python objects; scene keys must be plain arrays.")
     return Scene(points, segment, names, rgb, kind, types, extra, path)
 
 
@@ -161,10 +166,27 @@ def load_scene(path: str | os.PathLike) -> Scene:
     if size > MAX_SCENE_BYTES:
         raise _fail(p, f"file is {size} bytes, over the {MAX_SCENE_BYTES}-byte cap for scenes.")
     try:
-        with np.load(p, allow_pickle=False) as npz:
+        loaded = np.load(p, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise _fail(p, "holds a single .npy array, not an .npz archive of named arrays.")
+        with loaded as npz:
+            # The cap also bounds what the archive unpacks to (zipfile never inflates
+            # a member past its declared size), so a small file cannot be a zip bomb.
+            unpacked = sum(info.file_size for info in npz.zip.infolist())
+            if unpacked > MAX_SCENE_BYTES:
+                cap = f"the {MAX_SCENE_BYTES}-byte cap for scenes"
+                raise _fail(p, f"unpacks to {unpacked} bytes, over {cap}.")
             data = {k: npz[k] for k in npz.files}
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        raise _fail(p, f"not a readable .npz scene without pickled objects ({exc}).") from None
+    except SceneError:
+        raise
+    except Exception as exc:  # parsing untrusted bytes: any failure is the file's fault
+        # zipfile and numpy raise many kinds on damaged input (BadZipFile, zlib.error,
+        # NotImplementedError, MemoryError for an absurd header shape, SyntaxError, ...).
+        reason = f"{type(exc).__name__}: {exc}"
+        raise _fail(p, f"not a readable .npz scene without pickled objects ({reason}).") from None
+    for key, value in data.items():
+        if not isinstance(value, np.ndarray):  # NpzFile hands back raw bytes for non-.npy members
+            raise _fail(p, f"key '{key}' is not a .npy array.")
     return validate(data, p)
 
 
@@ -190,17 +212,9 @@ def save_scene(scene: Scene, path: str | os.PathLike) -> None:
 
 
 def atomic_savez(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
-    """``np.savez_compressed`` through a temporary file renamed into place."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".npz")
-    os.close(fd)
-    try:
+    """``np.savez_compressed`` that never leaves a partial file behind."""
+    with atomic_output(path, suffix=".npz") as tmp:
         np.savez_compressed(tmp, **arrays)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def sample_points(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

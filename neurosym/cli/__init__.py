@@ -1,0 +1,54 @@
+"""The ``neurosym`` command.
+
+Each sub-command lives in its own module exposing ``register(subparsers)``;
+this module only builds the parser and turns user errors into exit status 2
+with one readable paragraph (a traceback only with ``--debug``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from neurosym import __version__
+from neurosym.errors import NeurosymError
+
+#: Modules under neurosym.cli that contribute sub-commands, in help order.
+COMMAND_MODULES = ("check", "show", "solve")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="neurosym",
+        description="Neuro-symbolic task planning from segmented point clouds.",
+    )
+    parser.add_argument("--version", action="version", version=f"neurosym {__version__}")
+    parser.add_argument(
+        "--debug", action="store_true", help="show a traceback for errors in input files"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    import importlib
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"neurosym.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except NeurosymError as exc:
+        if args.debug:
+            raise
+        print(f"neurosym {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"neurosym {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,130 @@
+"""``neurosym solve``: plan for a goal on a scene; ``neurosym tree``: read a search tree."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from neurosym.atomic import write_text
+from neurosym.lang.domain import default_domain, load_domain
+from neurosym.lang.goal import Goal, load_goal
+from neurosym.plan import Plan, save_plan
+from neurosym.planner.export import summary, to_dot, to_html, to_plan
+from neurosym.planner.registry import PLANNERS, make_successor, planner_class
+from neurosym.planner.search import SearchConfig
+from neurosym.planner.tree import load_tree
+from neurosym.scene import Scene, load_scene
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "solve",
+        help="find a sequence of skills that achieves a goal on a scene",
+        description="Plan for GOAL on SCENE. Exit status 0 when a plan is found, 1 when the "
+        "budget ran out (the best partial plan is still written), 2 on bad input.",
+    )
+    p.add_argument("scene", help="scene .npz file")
+    p.add_argument("goal", help="goal-language file")
+    p.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
+    p.add_argument("--model", help="model directory, or 'oracle' (default: the shipped model)")
+    p.add_argument("--planner", choices=sorted(PLANNERS), default="best-first")
+    p.add_argument("--out", help="write plan.json here")
+    p.add_argument("--tree", help="write the search tree as JSON here")
+    p.add_argument("--html", help="write the search tree as a self-contained HTML page here")
+    p.add_argument("--dot", help="write the search tree as Graphviz DOT here")
+    d = SearchConfig()
+    p.add_argument("--max-nodes", type=int, default=d.max_nodes, help="nodes to expand at most")
+    p.add_argument("--max-depth", type=int, default=d.max_depth, help="steps in a plan at most")
+    p.add_argument("--time-limit", type=float, default=d.time_limit, help="seconds at most")
+    p.add_argument("--samples", type=int, default=d.samples, help="parameter samples per choice")
+    p.add_argument("--refine", type=int, default=d.refine, help="cross-entropy iterations")
+    p.add_argument("--threshold", type=float, default=d.threshold, help="literal holds at p >=")
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--execute", action="store_true", help="run the plan in the simulator")
+    p.add_argument("--verbose", action="store_true", help="print planning statistics")
+    p.set_defaults(handler=run_solve)
+
+    t = sub.add_parser("tree", help="print a search tree's best branch and open nodes")
+    t.add_argument("tree", help="tree JSON written by 'neurosym solve --tree'")
+    t.add_argument("--top", type=int, default=5, help="unexpanded nodes to list")
+    t.set_defaults(handler=run_tree)
+
+
+def format_plan(plan: Plan) -> str:
+    """The plan as a table: one row per step, the goal literals' predicted probabilities."""
+    if not plan.steps:
+        return "the goal already holds: nothing to do" if plan.found else "no step found"
+    rows = []
+    for k, step in enumerate(plan.steps, start=1):
+        params = " ".join(f"{n}={v:+.3f}" for n, v in step.params.items())
+        probs = "  ".join(f"{t}: {p:.2f}" for t, p in step.predicted.items())
+        rows.append((str(k), step.skill, step.object, step.support or "-", params, probs))
+    head = ("step", "skill", "object", "support", "parameters", "predicted goal literals")
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(5)]
+    lines = []
+    for r in [head, *rows]:
+        lines.append(
+            "  ".join(c.ljust(w) for c, w in zip(r[:5], widths, strict=True)) + "  " + r[5]
+        )
+    return "\n".join(lines)
+
+
+def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
+    scene = load_scene(args.scene)
+    domain = load_domain(args.domain) if args.domain else default_domain()
+    successor = make_successor(args.model, domain)
+    movable = scene.movable()
+    if movable is None:
+        movable = successor.initial(scene).movable[0] >= 0.5
+    goal = load_goal(args.goal, scene, domain, movable=movable)
+    for note in goal.notes:
+        print(note.render(), file=sys.stderr)
+    config = SearchConfig(
+        max_nodes=args.max_nodes,
+        max_depth=args.max_depth,
+        time_limit=args.time_limit,
+        samples=args.samples,
+        refine=args.refine,
+        threshold=args.threshold,
+        seed=args.seed,
+    )
+    result = planner_class(args.planner)(successor, scene, goal, domain, config).run()
+    result.stats["planner"] = args.planner
+    result.stats["successor"] = successor.name
+    plan = to_plan(result.tree, result.plan, result.found, goal.source_text, result.stats)
+    return scene, goal, plan, result
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    scene, goal, plan, result = plan_scene(args)
+    for path, text in (
+        (args.tree, lambda: json.dumps(result.tree.to_json()) + "\n"),
+        (args.html, lambda: to_html(result.tree, goal.source_text)),
+        (args.dot, lambda: to_dot(result.tree)),
+    ):
+        if path:
+            write_text(path, text())
+    if args.out:
+        save_plan(plan, args.out)
+    verdict = "plan found" if plan.found else "no plan found within the budget; best partial plan"
+    print(f"{verdict} for: {goal.source_text}")
+    print(format_plan(plan))
+    s = plan.stats
+    print(
+        f"{s['expanded']} expanded, {s['generated']} generated in {s['seconds']:.2f} s "
+        f"({s['planner']}, {s['successor']})"
+    )
+    if args.verbose:
+        print(json.dumps(s, indent=2))
+    if args.execute:
+        from neurosym.sim.execute import execute_and_report
+
+        holds = execute_and_report(scene, plan, goal, args.domain)
+        return 0 if plan.found and holds else 1
+    return 0 if plan.found else 1
+
+
+def run_tree(args: argparse.Namespace) -> int:
+    print(summary(load_tree(args.tree), top=args.top))
+    return 0

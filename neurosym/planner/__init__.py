@@ -1,0 +1,1 @@
+"""Planning in a predicted state space: successors, search, plans and trees."""

@@ -1,0 +1,268 @@
+"""Best-first search over skill choices in a predicted state space.
+
+A node is a predicted state.  Expanding it enumerates the allowed discrete
+choices, samples K parameter vectors for each, and sends all children of one
+skill through the successor in one batched call.  Nodes are ordered by path
+cost plus a weighted heuristic (the best disjunct's sum of -log p over goal
+literals); the goal is tested when a child is generated, so a one-step plan
+costs one expansion.  Every budget (expanded nodes, depth, wall clock) holds,
+and the same seed gives the same plan.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurosym.lang.domain import Domain
+from neurosym.lang.goal import Goal
+from neurosym.planner.actions import ActionBatch
+from neurosym.planner.choices import Choice, ChoiceGenerator
+from neurosym.planner.proposals import place_proposals, push_proposals, refit
+from neurosym.planner.scoring import score_prediction
+from neurosym.planner.successor import Prediction, Successor
+from neurosym.planner.tree import Node, SearchTree
+from neurosym.scene import Scene
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    max_nodes: int = 200
+    max_depth: int = 4
+    time_limit: float = 10.0
+    samples: int = 16
+    seed: int = 0
+    heuristic_weight: float = 1.0
+    threshold: float = 0.5
+    refine: int = 0
+    uniform_fraction: float = 0.25
+    dedup_resolution: float = 0.01
+    chunk: int = 256
+    step_cost: float = 1.0
+    cem_samples: int = 200
+    cem_iterations: int = 2
+    cem_elite: float = 0.1
+    shooting_sequences: int = 1000
+
+
+@dataclass
+class SearchResult:
+    found: bool
+    plan: list[Node]
+    tree: SearchTree
+    stats: dict
+
+
+class Clock:
+    """The wall-clock budget, with an estimate of what one successor state costs."""
+
+    def __init__(self, limit: float) -> None:
+        self.start = time.perf_counter()
+        self.limit = limit
+        self.per_state = 0.0
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def affordable(self) -> int:
+        """How many successor states still fit in the budget (unbounded before any call)."""
+        left = self.limit - self.elapsed()
+        if left <= 0:
+            return 0
+        if self.per_state <= 0:
+            return 1 << 30
+        return int(left / self.per_state)
+
+    def record(self, states: int, seconds: float) -> None:
+        rate = seconds / max(states, 1)
+        self.per_state = (
+            rate if self.per_state == 0 else max(rate, 0.5 * self.per_state + 0.5 * rate)
+        )
+
+
+def goal_references(goal: Goal, target: int) -> list[int]:
+    """Segments named together with ``target`` in a goal literal (push aims at them)."""
+    refs = {a for lit in goal.literals if target in lit.args for a in lit.args if a != target}
+    return sorted(refs)
+
+
+class BestFirstSearch:
+    """See the module docstring; one instance plans one goal on one scene."""
+
+    name = "best-first"
+
+    def __init__(
+        self,
+        successor: Successor,
+        scene: Scene,
+        goal: Goal,
+        domain: Domain,
+        config: SearchConfig,
+    ) -> None:
+        self.successor, self.scene, self.goal, self.domain = successor, scene, goal, domain
+        self.config = config
+        self.rng = np.random.default_rng(config.seed)
+        self.choices = ChoiceGenerator(scene, domain, scene.movable())
+        self.tree = SearchTree(
+            scene.names,
+            tuple(lit.text for lit in goal.literals),
+            {name: skill.param_names for name, skill in domain.skills.items()},
+        )
+        self.seen: set[bytes] = set()
+        self.generated = 0
+        self.expanded = 0
+
+    def _key(self, pred: Prediction, i: int) -> bytes:
+        centre = np.nan_to_num(pred.centre[i], nan=-99.0)
+        grid = np.round(centre / self.config.dedup_resolution).astype(np.int64)
+        return grid.tobytes()
+
+    def _add(self, parent: Node | None, action, pred: Prediction, i: int, scores, j: int) -> Node:
+        depth = 0 if parent is None else parent.depth + 1
+        cost = 0.0 if parent is None else parent.cost + self.config.step_cost
+        h = float(scores.heuristic[j])
+        node = Node(
+            id=len(self.tree.nodes),
+            parent=None if parent is None else parent.id,
+            action=action,
+            depth=depth,
+            cost=cost,
+            score=float(scores.score[j]),
+            literals=scores.literals[j].astype(np.float64),
+            heuristic=h,
+            priority=cost + self.config.heuristic_weight * h,
+            goal=bool(scores.reached[j]),
+            ref=(pred, i),
+        )
+        self.tree.nodes.append(node)
+        return node
+
+    def _params(self, choice: Choice, pred: Prediction, index: int, k: int) -> np.ndarray:
+        skill = self.domain.skills[choice.skill]
+        lo, hi = pred.lo[index], pred.hi[index]
+        frac = self.config.uniform_fraction
+        if choice.support >= 0:
+            return place_proposals(skill, lo, hi, choice.target, choice.support, k, self.rng, frac)
+        if skill.param_names[:2] == ("dx", "dy"):
+            refs = goal_references(self.goal, choice.target)
+            return push_proposals(skill, lo, hi, choice.target, refs, k, self.rng, frac)
+        low, high = skill.bounds
+        return self.rng.uniform(low, high, size=(k, len(low)))
+
+    def _evaluate(
+        self, pred: Prediction, index: int, batch: ActionBatch, clock: Clock
+    ) -> tuple[Prediction, object] | None:
+        """Run the successor on as much of ``batch`` as the clock allows."""
+        n = min(len(batch), clock.affordable())
+        if n <= 0:
+            return None
+        if n < len(batch):
+            batch = ActionBatch(batch.skill, batch.target[:n], batch.support[:n], batch.params[:n])
+        start = time.perf_counter()
+        child = self.successor.successors(pred, index, batch)
+        clock.record(len(batch), time.perf_counter() - start)
+        return child, score_prediction(self.goal, self.domain, child, self.config.threshold)
+
+    def expand(self, node: Node, clock: Clock) -> list[Node]:
+        pred, index = node.ref
+        node.expanded = True
+        self.expanded += 1
+        allowed = self.choices.allowed(
+            pred.relations[index], pred.movable[index], self.config.threshold
+        )
+        k = self.config.samples
+        children: list[Node] = []
+        by_skill: dict[str, list[Choice]] = {}
+        for choice in allowed:
+            by_skill.setdefault(choice.skill, []).append(choice)
+        for skill_name, choices in by_skill.items():
+            params = [self._params(c, pred, index, k) for c in choices]
+            batch = ActionBatch(
+                skill_name,
+                np.repeat([c.target for c in choices], k),
+                np.repeat([c.support for c in choices], k),
+                np.concatenate(params).reshape(len(choices) * k, -1),
+            )
+            for _ in range(self.config.refine):
+                batch = self._refine(batch, choices, pred, index, clock)
+            for start in range(0, len(batch), self.config.chunk):
+                part = ActionBatch(
+                    skill_name,
+                    batch.target[start : start + self.config.chunk],
+                    batch.support[start : start + self.config.chunk],
+                    batch.params[start : start + self.config.chunk],
+                )
+                result = self._evaluate(pred, index, part, clock)
+                if result is None:
+                    return children
+                child_pred, scores = result
+                for j in range(len(child_pred)):
+                    if not child_pred.valid[j]:
+                        continue
+                    key = self._key(child_pred, j)
+                    if key in self.seen:
+                        continue
+                    self.seen.add(key)
+                    self.generated += 1
+                    children.append(self._add(node, part.action(j), child_pred, j, scores, j))
+        return children
+
+    def _refine(
+        self, batch: ActionBatch, choices: list[Choice], pred: Prediction, index: int, clock: Clock
+    ) -> ActionBatch:
+        """One cross-entropy iteration per choice: resample around the best quarter."""
+        result = self._evaluate(pred, index, batch, clock)
+        if result is None or len(result[0]) < len(batch):
+            return batch
+        _, scores = result
+        k = self.config.samples
+        skill = self.domain.skills[batch.skill]
+        params = batch.params.copy()
+        n_elite = max(2, k // 4)
+        for c in range(len(choices)):
+            block = slice(c * k, (c + 1) * k)
+            order = np.argsort(-scores.score[block], kind="stable")[:n_elite]
+            params[block] = refit(batch.params[block][order], skill, k, self.rng)
+        return ActionBatch(batch.skill, batch.target, batch.support, params)
+
+    def run(self) -> SearchResult:
+        cfg = self.config
+        clock = Clock(cfg.time_limit)
+        root_pred = self.successor.initial(self.scene)
+        root_scores = score_prediction(self.goal, self.domain, root_pred, cfg.threshold)
+        root = self._add(None, None, root_pred, 0, root_scores, 0)
+        self.seen.add(self._key(root_pred, 0))
+        frontier: list[tuple[float, int]] = [(root.priority, root.id)]
+        found: Node | None = root if root.goal else None
+        while found is None and frontier and self.expanded < cfg.max_nodes:
+            if clock.affordable() <= 0:
+                break
+            _, node_id = heapq.heappop(frontier)
+            node = self.tree.nodes[node_id]
+            if node.depth >= cfg.max_depth:
+                continue
+            children = self.expand(node, clock)
+            goals = [c for c in children if c.goal]
+            if goals:
+                found = max(goals, key=lambda c: (c.score, -c.id))
+                break
+            for c in children:
+                heapq.heappush(frontier, (c.priority, c.id))
+        end = found or max(self.tree.nodes, key=lambda n: (n.score, -n.depth, -n.id))
+        path = self.tree.path(end.id)
+        self.tree.plan = path
+        stats = {
+            "expanded": self.expanded,
+            "generated": self.generated,
+            "seconds": round(clock.elapsed(), 4),
+            **self.successor.stats.as_json(),
+        }
+        stats["search_seconds"] = round(
+            max(0.0, stats["seconds"] - stats["encoder_seconds"] - stats["successor_seconds"]), 4
+        )
+        return SearchResult(
+            found is not None, [self.tree.nodes[i] for i in path[1:]], self.tree, stats
+        )

@@ -1,0 +1,118 @@
+"""The successor interface: what a planner needs from a world model.
+
+A planner never looks inside a state.  It asks a successor for the initial
+prediction of a scene, then for the predictions after a batch of actions
+applied to one earlier state, and reads off each prediction's relation and
+movability probabilities and boxes.  The learned latent models and the
+geometric oracle implement the same interface, so search can be debugged on
+the oracle and then run unchanged on a model.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from neurosym.planner.actions import ActionBatch
+from neurosym.scene import Scene
+
+
+@dataclass
+class Prediction:
+    """B predicted states.
+
+    ``states`` is the successor's own representation (latent tokens, boxes);
+    the arrays are what the planner reads: relation probabilities (B, S, S, R)
+    in the domain's relation order, movable probabilities (B, S), predicted
+    boxes ``lo``/``hi`` (B, S, 3), and ``valid`` (B,) false where the
+    successor knows the action is impossible (the oracle's collisions).
+    """
+
+    states: Any
+    relations: np.ndarray
+    movable: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    valid: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.relations.shape[0])
+
+    @property
+    def centre(self) -> np.ndarray:
+        return (self.lo + self.hi) / 2.0
+
+    @staticmethod
+    def concat(preds: list[Prediction]) -> Prediction:
+        """One batch from several (``states`` must be numpy arrays or torch tensors)."""
+        if len(preds) == 1:
+            return preds[0]
+        if isinstance(preds[0].states, np.ndarray):
+            states = np.concatenate([p.states for p in preds])
+        else:
+            import torch
+
+            states = torch.cat([p.states for p in preds])
+        fields = ("relations", "movable", "lo", "hi", "valid")
+        arrays = [np.concatenate([getattr(p, f) for p in preds]) for f in fields]
+        return Prediction(states, *arrays)
+
+
+@dataclass
+class SuccessorStats:
+    """Where a successor spent its time, for plan statistics."""
+
+    encode_seconds: float = 0.0
+    step_seconds: float = 0.0
+    calls: int = 0
+    states: int = 0
+    extra: dict[str, float] = field(default_factory=dict)
+
+    def as_json(self) -> dict[str, float]:
+        rate = self.states / self.step_seconds if self.step_seconds > 0 else 0.0
+        return {
+            "encoder_seconds": round(self.encode_seconds, 4),
+            "successor_seconds": round(self.step_seconds, 4),
+            "successor_calls": self.calls,
+            "successor_states": self.states,
+            "states_per_second": round(rate, 1),
+        }
+
+
+class Successor(Protocol):
+    name: str
+    stats: SuccessorStats
+
+    def initial(self, scene: Scene) -> Prediction:
+        """The prediction for the observed scene (B = 1)."""
+        ...
+
+    def successors(
+        self, parent: Prediction, index: int | np.ndarray, actions: ActionBatch
+    ) -> Prediction:
+        """Predictions after each action applied to state ``index`` of ``parent``.
+
+        ``index`` is one state for all actions, or one state per action (B,).
+        """
+        ...
+
+
+class Timer:
+    """Adds the wall-clock time of a block to a counter of :class:`SuccessorStats`."""
+
+    def __init__(self, stats: SuccessorStats, attribute: str, states: int = 0) -> None:
+        self.stats, self.attribute, self.states = stats, attribute, states
+
+    def __enter__(self) -> Timer:
+        self.start = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        elapsed = time.perf_counter() - self.start
+        setattr(self.stats, self.attribute, getattr(self.stats, self.attribute) + elapsed)
+        if self.attribute == "step_seconds":
+            self.stats.calls += 1
+            self.stats.states += self.states

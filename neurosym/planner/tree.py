@@ -1,0 +1,148 @@
+"""The search tree: every node the planner generated, with why it was generated.
+
+Nodes keep what DESIGN.md asks (parent, action, depth, cost, goal score,
+per-literal probabilities) so that a user can see *why* a plan was chosen or
+why none was found.  JSON is the lossless export; DOT and HTML render it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from neurosym.errors import NeurosymError
+from neurosym.planner.actions import Action
+
+TREE_FORMAT = "neurosym-search-tree/1"
+
+
+@dataclass
+class Node:
+    id: int
+    parent: int | None
+    action: Action | None
+    depth: int
+    cost: float
+    score: float
+    literals: np.ndarray
+    heuristic: float
+    priority: float
+    goal: bool = False
+    expanded: bool = False
+    ref: Any = field(default=None, repr=False, compare=False)  # (Prediction, index)
+
+
+@dataclass
+class SearchTree:
+    """Nodes by id (root 0), the goal's literal texts, segment names and skill parameters."""
+
+    names: tuple[str, ...]
+    literal_texts: tuple[str, ...]
+    param_names: dict[str, tuple[str, ...]]
+    nodes: list[Node] = field(default_factory=list)
+    plan: list[int] = field(default_factory=list)
+
+    def path(self, node_id: int) -> list[int]:
+        out = []
+        current: int | None = node_id
+        while current is not None:
+            out.append(current)
+            current = self.nodes[current].parent
+        return out[::-1]
+
+    def children(self, node_id: int) -> list[int]:
+        return [n.id for n in self.nodes if n.parent == node_id]
+
+    def describe(self, node: Node) -> str:
+        if node.action is None:
+            return "start"
+        return node.action.describe(self.names, self.param_names[node.action.skill])
+
+    def to_json(self) -> dict:
+        def action(a: Action | None) -> dict | None:
+            if a is None:
+                return None
+            return {
+                "skill": a.skill,
+                "object": self.names[a.target],
+                "support": self.names[a.support] if a.support >= 0 else None,
+                "params": dict(zip(self.param_names[a.skill], a.params, strict=True)),
+            }
+
+        return {
+            "format": TREE_FORMAT,
+            "names": list(self.names),
+            "literals": list(self.literal_texts),
+            "param_names": {k: list(v) for k, v in self.param_names.items()},
+            "plan": self.plan,
+            "nodes": [
+                {
+                    "id": n.id,
+                    "parent": n.parent,
+                    "action": action(n.action),
+                    "depth": n.depth,
+                    "cost": n.cost,
+                    "score": n.score,
+                    "heuristic": n.heuristic,
+                    "priority": n.priority,
+                    "goal": n.goal,
+                    "expanded": n.expanded,
+                    "literals": [float(p) for p in n.literals],
+                }
+                for n in self.nodes
+            ],
+        }
+
+
+def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
+    """Load a tree written by :meth:`SearchTree.to_json`, with clear errors for other files."""
+    if not isinstance(data, dict) or data.get("format") != TREE_FORMAT:
+        raise NeurosymError(f"{path}: not a neurosym search tree (expected format {TREE_FORMAT}).")
+    try:
+        names = tuple(data["names"])
+        index = {n: i for i, n in enumerate(names)}
+        param_names = {k: tuple(v) for k, v in data["param_names"].items()}
+        tree = SearchTree(names, tuple(data["literals"]), param_names, plan=list(data["plan"]))
+        for raw in data["nodes"]:
+            a = raw["action"]
+            act = None
+            if a is not None:
+                support = index[a["support"]] if a["support"] is not None else -1
+                params = tuple(float(a["params"][k]) for k in param_names[a["skill"]])
+                act = Action(a["skill"], index[a["object"]], support, params)
+            tree.nodes.append(
+                Node(
+                    int(raw["id"]),
+                    raw["parent"],
+                    act,
+                    int(raw["depth"]),
+                    float(raw["cost"]),
+                    float(raw["score"]),
+                    np.array(raw["literals"], float),
+                    float(raw["heuristic"]),
+                    float(raw["priority"]),
+                    bool(raw["goal"]),
+                    bool(raw["expanded"]),
+                )
+            )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise NeurosymError(
+            f"{path}: malformed search tree ({type(exc).__name__}: {exc})."
+        ) from None
+    if any(n.id != i for i, n in enumerate(tree.nodes)):
+        raise NeurosymError(f"{path}: node ids must be 0, 1, 2, ... in order.")
+    return tree
+
+
+def load_tree(path: str) -> SearchTree:
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except OSError as exc:
+        raise NeurosymError(f"{path}: cannot read the tree file ({exc.strerror}).") from None
+    except json.JSONDecodeError as exc:
+        raise NeurosymError(f"{path}: not JSON (line {exc.lineno}: {exc.msg}).") from None
+    return tree_from_json(data, path)
