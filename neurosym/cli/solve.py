@@ -10,7 +10,7 @@ from neurosym.atomic import write_text
 from neurosym.lang.domain import default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
 from neurosym.plan import Plan, save_plan
-from neurosym.planner.export import summary, to_dot, to_html, to_plan
+from neurosym.planner.export import goal_text, summary, to_dot, to_html, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.tree import load_tree
@@ -92,7 +92,7 @@ def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
     result = planner_class(args.planner)(successor, scene, goal, domain, config).run()
     result.stats["planner"] = args.planner
     result.stats["successor"] = successor.name
-    plan = to_plan(result.tree, result.plan, result.found, goal.source_text, result.stats)
+    plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
     return scene, goal, plan, result
 
 
@@ -100,7 +100,7 @@ def run_solve(args: argparse.Namespace) -> int:
     scene, goal, plan, result = plan_scene(args)
     for path, text in (
         (args.tree, lambda: json.dumps(result.tree.to_json()) + "\n"),
-        (args.html, lambda: to_html(result.tree, goal.source_text)),
+        (args.html, lambda: to_html(result.tree, plan.goal)),
         (args.dot, lambda: to_dot(result.tree)),
     ):
         if path:
@@ -108,7 +108,7 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.out:
         save_plan(plan, args.out)
     verdict = "plan found" if plan.found else "no plan found within the budget; best partial plan"
-    print(f"{verdict} for: {goal.source_text}")
+    print(f"{verdict} for: {plan.goal}")
     print(format_plan(plan))
     s = plan.stats
     print(

@@ -47,6 +47,14 @@ def _substitute(formula: Formula, binding: dict[str, str]) -> Formula:
     return type(formula)(parts, formula.span)
 
 
+def _variables(formula: Formula) -> set[str]:
+    if isinstance(formula, Atom):
+        return {a.name for a in formula.args if isinstance(a, Var)}
+    if isinstance(formula, Not | Quantified):
+        return _variables(formula.body)
+    return set().union(*(_variables(p) for p in formula.parts))
+
+
 class ChoiceGenerator:
     """Enumerates the allowed choices at a predicted state, caching grounded preconditions."""
 
@@ -58,10 +66,16 @@ class ChoiceGenerator:
     def _role(self, skill: Skill, role: str):
         return next((a for a in skill.arguments if a.role == role), None)
 
-    def candidates(self, movable_probs: np.ndarray) -> list[Choice]:
-        """All type-correct choices for predicted movability (precondition not applied)."""
+    def candidates(self, movable_probs: np.ndarray, focus: set[int] | None = None) -> list[Choice]:
+        """All type-correct choices for predicted movability (precondition not applied).
+
+        ``focus`` restricts the objects acted on (the planner passes the goal's
+        objects and what rests on or against them).
+        """
         names = self.scene.names
         targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5]
+        if focus is not None:
+            targets = [i for i in targets if i in focus]
         out = []
         for skill_name in sorted(self.domain.skills):
             skill = self.domain.skills[skill_name]
@@ -81,27 +95,52 @@ class ChoiceGenerator:
                 binding = {}
                 for arg in skill.arguments:
                     index = choice.target if arg.role == "object" else choice.support
-                    binding[arg.var] = self.scene.names[index]
+                    if index >= 0:
+                        binding[arg.var] = self.scene.names[index]
                 formula = _substitute(skill.precondition, binding)
                 goal = compile_goal(formula, self.scene, self.domain, movable=self.movable)
             self._preconditions[choice] = goal
         return self._preconditions[choice]
 
+    def precondition_probability(
+        self, choice: Choice, relations: np.ndarray, movable_probs: np.ndarray
+    ) -> np.ndarray:
+        """(B,) probability that the choice's precondition holds in each of B states."""
+        goal = self.precondition(choice)
+        if goal is None:
+            return np.ones(len(relations))
+        probs = np.asarray(literal_probabilities(goal, self.domain, relations, movable_probs))
+        per_disjunct = [np.prod(probs[:, list(d)], axis=1) for d in goal.disjunct_indices]
+        return np.max(np.stack(per_disjunct, axis=1), axis=1)
+
     def allowed(
-        self, relations: np.ndarray, movable_probs: np.ndarray, threshold: float
+        self,
+        relations: np.ndarray,
+        movable_probs: np.ndarray,
+        threshold: float,
+        focus: set[int] | None = None,
     ) -> list[Choice]:
         """Choices whose grounded precondition holds with probability >= threshold."""
-        kept = []
-        for choice in self.candidates(movable_probs):
-            goal = self.precondition(choice)
-            if goal is not None:
-                probs = np.asarray(
-                    literal_probabilities(goal, self.domain, relations[None], movable_probs[None])
-                )[0]
-                best = max(
-                    np.prod([probs[goal.literals.index(lit)] for lit in d]) for d in goal.disjuncts
-                )
-                if best < threshold:
+        return [
+            c
+            for c in self.candidates(movable_probs, focus)
+            if self.precondition_probability(c, relations[None], movable_probs[None])[0]
+            >= threshold
+        ]
+
+    def ready(self, target: int, relations: np.ndarray, movable_probs: np.ndarray) -> np.ndarray:
+        """(B,) probability that some skill may act on ``target`` now.
+
+        Skills whose precondition depends on their support are left out: this
+        is the planner's cheap test of whether an object must first be cleared.
+        """
+        best = np.zeros(len(relations))
+        for name in sorted(self.domain.skills):
+            skill = self.domain.skills[name]
+            support = skill.support
+            if support is not None and skill.precondition is not None:
+                if support.var in _variables(skill.precondition):
                     continue
-            kept.append(choice)
-        return kept
+            p = self.precondition_probability(Choice(name, target, -1), relations, movable_probs)
+            best = np.maximum(best, p)
+        return best

@@ -5,8 +5,19 @@ from __future__ import annotations
 import html
 import json
 
+from neurosym.lang.goal import Goal
 from neurosym.plan import Plan, PlanStep
 from neurosym.planner.tree import Node, SearchTree
+
+
+def goal_text(goal: Goal) -> str:
+    """The goal on one line, as plan.json and the terminal show it."""
+    parts = [" and ".join(lit.text for lit in d) for d in goal.disjuncts]
+    if len(parts) == 1:
+        return parts[0]
+    return " or ".join(
+        f"({p})" if len(d) > 1 else p for p, d in zip(parts, goal.disjuncts, strict=True)
+    )
 
 
 def to_plan(tree: SearchTree, plan_nodes: list[Node], found: bool, goal: str, stats: dict) -> Plan:

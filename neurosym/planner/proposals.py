@@ -35,23 +35,34 @@ def place_proposals(
     k: int,
     rng: np.random.Generator,
     uniform_fraction: float,
+    may_contain: bool = True,
 ) -> np.ndarray:
-    """(k, 3) bottom-centre targets (x, y, z) over the support's top or inside it."""
-    n_uniform = int(round(k * uniform_fraction))
-    n_aimed = k - n_uniform
+    """(k, 3) bottom-centre targets (x, y, z) on the support's top or inside it.
+
+    ``may_contain`` is false for supports known not to be containers (a
+    table's box spans its legs, but nothing is put between them).
+
+    Most samples keep the object's footprint inside the support's; the
+    ``uniform_fraction`` share spreads over the whole footprint, edges
+    included, so that no reachable placement on the support is ruled out.
+    """
+    n_wide = int(round(k * uniform_fraction))
     half = (hi[target, :2] - lo[target, :2]) / 2.0
-    s_lo, s_hi = lo[support, :2] + half + EDGE_MARGIN, hi[support, :2] - half - EDGE_MARGIN
     centre = (lo[support, :2] + hi[support, :2]) / 2.0
+    s_lo, s_hi = lo[support, :2] + half + EDGE_MARGIN, hi[support, :2] - half - EDGE_MARGIN
     s_lo, s_hi = np.minimum(s_lo, centre), np.maximum(s_hi, centre)
-    xy = rng.uniform(s_lo, s_hi, size=(n_aimed, 2))
-    z = np.full(n_aimed, hi[support, 2])
-    if hi[support, 2] - lo[support, 2] > CONTAINER_MIN_HEIGHT:
-        into = rng.random(n_aimed) < 0.5
+    xy = np.concatenate(
+        [
+            rng.uniform(s_lo, s_hi, size=(k - n_wide, 2)),
+            rng.uniform(lo[support, :2], hi[support, :2], size=(n_wide, 2)),
+        ]
+    )
+    z = np.full(k, hi[support, 2])
+    if may_contain and hi[support, 2] - lo[support, 2] > CONTAINER_MIN_HEIGHT:
+        into = rng.random(k) < 0.5
         z[into] = lo[support, 2] + CONTAINER_RELEASE
-    aimed = np.column_stack([xy, z])
-    out = np.concatenate([aimed, _uniform(skill, n_uniform, rng)])
     low, high = skill.bounds
-    return np.clip(out, low, high)
+    return np.clip(np.column_stack([xy, z]), low, high)
 
 
 def push_proposals(

@@ -15,9 +15,10 @@ from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.successor import Prediction
 
-#: Probabilities are clipped here before taking logs, so one impossible literal
-#: costs a finite amount and the heuristic still ranks partial progress.
+#: Probabilities are clipped here before taking logs (the score stays positive).
 PROBABILITY_FLOOR = 1e-4
+#: Most a single literal adds to the heuristic, in steps.
+LITERAL_COST_CAP = 1.5
 
 
 @dataclass(frozen=True)
@@ -40,17 +41,22 @@ def score_prediction(goal: Goal, domain: Domain, pred: Prediction, threshold: fl
 def score_literals(goal: Goal, probs: np.ndarray, threshold: float) -> Scores:
     """Score (B, L) literal probabilities by the goal's best disjunct.
 
-    The score is the best disjunct's product of probabilities; the heuristic
-    is the smallest sum of -log p over a disjunct's literals (the planner's
-    estimate of remaining effort), and a state reaches the goal when every
+    The score is the best disjunct's product of probabilities.  The heuristic
+    estimates remaining steps: a literal costs ``-log2 p`` capped at
+    :data:`LITERAL_COST_CAP` (1 at p = 0.5, near 0 when it surely holds), so it
+    is on the scale of the step cost and still ranks partial progress; the
+    smallest sum over a disjunct counts.  A state reaches the goal when every
     literal of some disjunct is at least ``threshold``.
     """
-    order = {lit: i for i, lit in enumerate(goal.literals)}
-    logp = np.log(np.clip(probs, PROBABILITY_FLOOR, 1.0))
-    sums, reached = [], []
-    for disjunct in goal.disjuncts:
-        cols = [order[lit] for lit in disjunct]
+    clipped = np.clip(probs, PROBABILITY_FLOOR, 1.0)
+    logp = np.log(clipped)
+    cost = np.minimum(-np.log2(clipped), LITERAL_COST_CAP)
+    sums, costs, reached = [], [], []
+    for cols in goal.disjunct_indices:
+        cols = list(cols)
         sums.append(logp[:, cols].sum(axis=1))
+        costs.append(cost[:, cols].sum(axis=1))
         reached.append(np.all(probs[:, cols] >= threshold, axis=1))
     best = np.max(np.stack(sums, axis=1), axis=1)
-    return Scores(probs, np.exp(best), -best, np.any(np.stack(reached, axis=1), axis=1))
+    h = np.min(np.stack(costs, axis=1), axis=1)
+    return Scores(probs, np.exp(best), h, np.any(np.stack(reached, axis=1), axis=1))

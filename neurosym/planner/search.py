@@ -46,6 +46,7 @@ class SearchConfig:
     cem_iterations: int = 2
     cem_elite: float = 0.1
     shooting_sequences: int = 1000
+    focus: bool = True
 
 
 @dataclass
@@ -83,6 +84,15 @@ class Clock:
         )
 
 
+def may_contain(scene: Scene, domain: Domain) -> np.ndarray:
+    """(S,) false for segments whose declared type is known not to be a container."""
+    if scene.types is None or "container" not in domain.types:
+        return np.ones(scene.num_segments, bool)
+    return np.array(
+        [not t or domain.is_subtype(t, "container") or t not in domain.types for t in scene.types]
+    )
+
+
 def goal_references(goal: Goal, target: int) -> list[int]:
     """Segments named together with ``target`` in a goal literal (push aims at them)."""
     refs = {a for lit in goal.literals if target in lit.args for a in lit.args if a != target}
@@ -112,18 +122,53 @@ class BestFirstSearch:
             {name: skill.param_names for name, skill in domain.skills.items()},
         )
         self.seen: set[bytes] = set()
+        self.scene_movable = np.zeros(scene.num_segments)
+        self.may_contain = may_contain(scene, domain)
         self.generated = 0
         self.expanded = 0
 
     def _key(self, pred: Prediction, i: int) -> bytes:
-        centre = np.nan_to_num(pred.centre[i], nan=-99.0)
-        grid = np.round(centre / self.config.dedup_resolution).astype(np.int64)
-        return grid.tobytes()
+        """States with the same relations are the same to the goal: keep the best one."""
+        return np.packbits(pred.relations[i] >= 0.5).tobytes()
 
-    def _add(self, parent: Node | None, action, pred: Prediction, i: int, scores, j: int) -> Node:
+    def _focus(self, pred: Prediction, index: int) -> set[int] | None:
+        """The goal's objects and, transitively, what rests on or against them."""
+        if not self.config.focus:
+            return None
+        contact = (
+            self.domain.relations.index("contact") if "contact" in self.domain.relations else None
+        )
+        chosen = {a for lit in self.goal.literals for a in lit.args}
+        if contact is None:
+            return chosen
+        touching = pred.relations[index][:, :, contact] >= 0.5
+        movable = pred.movable[index] >= 0.5
+        frontier = set(chosen)
+        for _ in range(2):
+            frontier = {
+                int(x) for g in frontier for x in np.flatnonzero(touching[:, g] & movable)
+            } - chosen
+            chosen |= frontier
+        return chosen
+
+    def _blocked(self, pred: Prediction, scores) -> np.ndarray:
+        """(B,) extra steps: goal objects that must move but no skill may act on yet."""
+        extra = np.zeros(len(pred))
+        for lit, col in zip(self.goal.literals, range(len(self.goal.literals)), strict=True):
+            if not lit.args:
+                continue
+            target = lit.args[0]
+            unmet = scores.literals[:, col] < self.config.threshold
+            if not unmet.any() or self.scene_movable[target] < 0.5:
+                continue
+            ready = self.choices.ready(target, pred.relations, pred.movable)
+            extra += unmet & (ready < self.config.threshold)
+        return extra
+
+    def _add(self, parent: Node | None, action, pred: Prediction, i: int, scores, h: float) -> Node:
+        j = i
         depth = 0 if parent is None else parent.depth + 1
         cost = 0.0 if parent is None else parent.cost + self.config.step_cost
-        h = float(scores.heuristic[j])
         node = Node(
             id=len(self.tree.nodes),
             parent=None if parent is None else parent.id,
@@ -145,7 +190,17 @@ class BestFirstSearch:
         lo, hi = pred.lo[index], pred.hi[index]
         frac = self.config.uniform_fraction
         if choice.support >= 0:
-            return place_proposals(skill, lo, hi, choice.target, choice.support, k, self.rng, frac)
+            return place_proposals(
+                skill,
+                lo,
+                hi,
+                choice.target,
+                choice.support,
+                k,
+                self.rng,
+                frac,
+                may_contain=bool(self.may_contain[choice.support]),
+            )
         if skill.param_names[:2] == ("dx", "dy"):
             refs = goal_references(self.goal, choice.target)
             return push_proposals(skill, lo, hi, choice.target, refs, k, self.rng, frac)
@@ -171,13 +226,16 @@ class BestFirstSearch:
         node.expanded = True
         self.expanded += 1
         allowed = self.choices.allowed(
-            pred.relations[index], pred.movable[index], self.config.threshold
+            pred.relations[index],
+            pred.movable[index],
+            self.config.threshold,
+            self._focus(pred, index),
         )
         k = self.config.samples
-        children: list[Node] = []
         by_skill: dict[str, list[Choice]] = {}
         for choice in allowed:
             by_skill.setdefault(choice.skill, []).append(choice)
+        generated = []  # (score, order, action, prediction, position, heuristic)
         for skill_name, choices in by_skill.items():
             params = [self._params(c, pred, index, k) for c in choices]
             batch = ActionBatch(
@@ -188,6 +246,7 @@ class BestFirstSearch:
             )
             for _ in range(self.config.refine):
                 batch = self._refine(batch, choices, pred, index, clock)
+            out_of_time = False
             for start in range(0, len(batch), self.config.chunk):
                 part = ActionBatch(
                     skill_name,
@@ -197,17 +256,24 @@ class BestFirstSearch:
                 )
                 result = self._evaluate(pred, index, part, clock)
                 if result is None:
-                    return children
+                    out_of_time = True
+                    break
                 child_pred, scores = result
-                for j in range(len(child_pred)):
-                    if not child_pred.valid[j]:
-                        continue
-                    key = self._key(child_pred, j)
-                    if key in self.seen:
-                        continue
-                    self.seen.add(key)
-                    self.generated += 1
-                    children.append(self._add(node, part.action(j), child_pred, j, scores, j))
+                h = scores.heuristic + self._blocked(child_pred, scores)
+                for j in np.flatnonzero(child_pred.valid):
+                    generated.append(
+                        (-scores.score[j], len(generated), part, child_pred, int(j), scores, h[j])
+                    )
+            if out_of_time:
+                break
+        children: list[Node] = []
+        for _, _, part, child_pred, j, scores, h in sorted(generated, key=lambda g: g[:2]):
+            key = self._key(child_pred, j)
+            if key in self.seen:
+                continue
+            self.seen.add(key)
+            self.generated += 1
+            children.append(self._add(node, part.action(j), child_pred, j, scores, float(h)))
         return children
 
     def _refine(
@@ -232,8 +298,10 @@ class BestFirstSearch:
         cfg = self.config
         clock = Clock(cfg.time_limit)
         root_pred = self.successor.initial(self.scene)
+        self.scene_movable = root_pred.movable[0]
         root_scores = score_prediction(self.goal, self.domain, root_pred, cfg.threshold)
-        root = self._add(None, None, root_pred, 0, root_scores, 0)
+        h = root_scores.heuristic + self._blocked(root_pred, root_scores)
+        root = self._add(None, None, root_pred, 0, root_scores, float(h[0]))
         self.seen.add(self._key(root_pred, 0))
         frontier: list[tuple[float, int]] = [(root.priority, root.id)]
         found: Node | None = root if root.goal else None
