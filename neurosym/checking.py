@@ -73,7 +73,7 @@ def check_goal(
     if grounding == "geometric":
         rel, movable = geometric_probabilities(scene, domain)
     elif grounding == "model":
-        from neurosym.model.grounding import model_probabilities
+        from neurosym.planner.latent import model_probabilities
 
         rel, movable = model_probabilities(scene, domain, model_dir)
     else:

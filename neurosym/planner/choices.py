@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from neurosym.grounding import literal_probabilities
+from neurosym.grounding import Expr, evaluate, ground_formula
 from neurosym.lang.domain import Domain, Skill
-from neurosym.lang.formula import Atom, Const, Formula, Not, Quantified, Term, Var
-from neurosym.lang.goal import Goal, compile_goal
+from neurosym.lang.formula import Atom, Formula, Not, Quantified, Var
+from neurosym.lang.goal import Goal
 from neurosym.scene import Scene
 
 
@@ -24,27 +24,6 @@ class Choice:
     skill: str
     target: int
     support: int  # -1 for skills without a support argument
-
-
-def _substitute(formula: Formula, binding: dict[str, str]) -> Formula:
-    """The formula with the skill's argument variables replaced by segment names."""
-
-    def term(t: Term) -> Term:
-        if isinstance(t, Var) and t.name in binding:
-            return Const(binding[t.name], t.span)
-        return t
-
-    if isinstance(formula, Atom):
-        return Atom(formula.predicate, tuple(term(a) for a in formula.args), formula.span)
-    if isinstance(formula, Not):
-        return Not(_substitute(formula.body, binding), formula.span)
-    if isinstance(formula, Quantified):
-        inner = {k: v for k, v in binding.items() if k != formula.var}
-        return Quantified(
-            formula.kind, formula.var, formula.type, _substitute(formula.body, inner), formula.span
-        )
-    parts = tuple(_substitute(p, binding) for p in formula.parts)
-    return type(formula)(parts, formula.span)
 
 
 def _variables(formula: Formula) -> set[str]:
@@ -58,10 +37,9 @@ def _variables(formula: Formula) -> set[str]:
 class ChoiceGenerator:
     """Enumerates the allowed choices at a predicted state, caching grounded preconditions."""
 
-    def __init__(self, scene: Scene, domain: Domain, movable: np.ndarray | None) -> None:
-        self.scene, self.domain = scene, domain
-        self.movable = movable
-        self._preconditions: dict[Choice, Goal | None] = {}
+    def __init__(self, scene: Scene, domain: Domain, goal: Goal) -> None:
+        self.scene, self.domain, self.goal = scene, domain, goal
+        self._preconditions: dict[Choice, Expr | None] = {}
 
     def _role(self, skill: Skill, role: str):
         return next((a for a in skill.arguments if a.role == role), None)
@@ -87,31 +65,30 @@ class ChoiceGenerator:
                 ]
         return out
 
-    def precondition(self, choice: Choice) -> Goal | None:
+    def precondition(self, choice: Choice) -> Expr | None:
+        """The skill's precondition grounded for the choice's segments (cached)."""
         if choice not in self._preconditions:
             skill = self.domain.skills[choice.skill]
-            goal = None
+            expr = None
             if skill.precondition is not None:
-                binding = {}
+                env = {}
                 for arg in skill.arguments:
                     index = choice.target if arg.role == "object" else choice.support
                     if index >= 0:
-                        binding[arg.var] = self.scene.names[index]
-                formula = _substitute(skill.precondition, binding)
-                goal = compile_goal(formula, self.scene, self.domain, movable=self.movable)
-            self._preconditions[choice] = goal
+                        env[arg.var] = index
+                expr = ground_formula(skill.precondition, env, self.goal, self.domain)
+            self._preconditions[choice] = expr
         return self._preconditions[choice]
 
     def precondition_probability(
         self, choice: Choice, relations: np.ndarray, movable_probs: np.ndarray
     ) -> np.ndarray:
         """(B,) probability that the choice's precondition holds in each of B states."""
-        goal = self.precondition(choice)
-        if goal is None:
+        expr = self.precondition(choice)
+        if expr is None:
             return np.ones(len(relations))
-        probs = np.asarray(literal_probabilities(goal, self.domain, relations, movable_probs))
-        per_disjunct = [np.prod(probs[:, list(d)], axis=1) for d in goal.disjunct_indices]
-        return np.max(np.stack(per_disjunct, axis=1), axis=1)
+        value = evaluate(expr, relations, movable_probs)
+        return np.broadcast_to(np.asarray(value, dtype=np.float64), (len(relations),))
 
     def allowed(
         self,

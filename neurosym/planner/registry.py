@@ -16,7 +16,7 @@ def make_successor(model: str | None, domain: Domain) -> Successor:
     """``oracle`` for the geometric oracle, else a model directory (None: the shipped one)."""
     if model == "oracle":
         return OracleSuccessor(domain.relations)
-    from neurosym.model.successor import LatentSuccessor
+    from neurosym.planner.latent import LatentSuccessor
 
     return LatentSuccessor.load(model, domain)
 

@@ -115,7 +115,7 @@ class BestFirstSearch:
         self.successor, self.scene, self.goal, self.domain = successor, scene, goal, domain
         self.config = config
         self.rng = np.random.default_rng(config.seed)
-        self.choices = ChoiceGenerator(scene, domain, scene.movable())
+        self.choices = ChoiceGenerator(scene, domain, goal)
         self.tree = SearchTree(
             scene.names,
             tuple(lit.text for lit in goal.literals),

@@ -1,0 +1,129 @@
+"""The model's configuration: architecture, vocabulary (relations, skills) and sizes.
+
+The vocabulary is plain data rather than a parsed domain so that a checkpoint
+is self-describing: ``config.json`` alone says which relation each classifier
+head means and how each skill's parameters are scaled, whoever wrote the
+domain file.  The defaults are DESIGN.md's two skills with bounds that suit a
+table-top workspace; training replaces them with the dataset's manifest.
+
+Sizes are chosen for a 2-core CPU: the default model decodes well over 10,000
+successor states per second at batch 256 (``benchmarks/successor_throughput.py``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+
+from neurosym.errors import NeurosymError
+from neurosym.relations import RELATIONS
+
+ARCHITECTURES = ("erdt", "gnn")
+
+
+def _default_skills() -> dict[str, tuple[str, ...]]:
+    return {"pick_place": ("x", "y", "z"), "push": ("dx", "dy")}
+
+
+def _default_low() -> dict[str, tuple[float, ...]]:
+    return {"pick_place": (-0.5, 0.2, 0.0), "push": (-0.15, -0.15)}
+
+
+def _default_high() -> dict[str, tuple[float, ...]]:
+    return {"pick_place": (0.5, 1.0, 0.8), "push": (0.15, 0.15)}
+
+
+@dataclass
+class ModelConfig:
+    """Everything needed to rebuild a model before loading its weights.
+
+    ``skills`` maps each skill to its continuous parameter names, in the order
+    of the dataset's ``params`` columns; ``param_low``/``param_high`` are the
+    sampling bounds, used to scale parameters to [-1, 1].  Skills named in
+    ``support_skills`` take a support segment as a second discrete argument.
+    """
+
+    arch: str = "erdt"
+    domain: str = ""
+    relations: tuple[str, ...] = RELATIONS
+    skills: dict[str, tuple[str, ...]] = field(default_factory=_default_skills)
+    param_low: dict[str, tuple[float, ...]] = field(default_factory=_default_low)
+    param_high: dict[str, tuple[float, ...]] = field(default_factory=_default_high)
+    support_skills: tuple[str, ...] = ("pick_place",)
+    points_per_segment: int = 128
+    #: Segment IDs are drawn from range(max_ids); it bounds the segments per scene.
+    max_ids: int = 32
+    width: int = 128
+    id_dim: int = 32
+    point_width: int = 128
+    heads: int = 4
+    encoder_layers: int = 3
+    dynamics_layers: int = 2
+    ff_mult: int = 2
+    decoder_hidden: int = 64
+    #: Message-passing rounds of the eRD-GNN baseline (encoder and each dynamics net).
+    gnn_rounds: int = 3
+    dropout: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.relations = tuple(self.relations)
+        self.support_skills = tuple(self.support_skills)
+        self.skills = {k: tuple(v) for k, v in self.skills.items()}
+        self.param_low = {k: tuple(float(x) for x in v) for k, v in self.param_low.items()}
+        self.param_high = {k: tuple(float(x) for x in v) for k, v in self.param_high.items()}
+        self.validate()
+
+    def validate(self) -> None:
+        problems = []
+        if self.arch not in ARCHITECTURES:
+            problems.append(f"arch is {self.arch!r}, expected one of {', '.join(ARCHITECTURES)}")
+        if not self.relations or len(set(self.relations)) != len(self.relations):
+            problems.append(f"relations must be distinct names, at least one: {self.relations}")
+        if not self.skills:
+            problems.append("no skills are configured")
+        for skill, names in self.skills.items():
+            low, high = self.param_low.get(skill), self.param_high.get(skill)
+            if low is None or high is None or len(low) != len(names) or len(high) != len(names):
+                problems.append(
+                    f"skill {skill!r} has parameters {list(names)} but bounds {low} .. {high}"
+                )
+            elif any(lo >= hi for lo, hi in zip(low, high, strict=True)):
+                problems.append(f"skill {skill!r} has a lower bound not below its upper bound")
+        unknown = [s for s in self.support_skills if s not in self.skills]
+        if unknown:
+            problems.append(f"support_skills names unknown skill(s) {unknown}")
+        if self.width % self.heads:
+            problems.append(f"width {self.width} is not divisible by heads {self.heads}")
+        if self.points_per_segment < 8:
+            problems.append(f"points_per_segment is {self.points_per_segment}, at least 8 needed")
+        if problems:
+            raise NeurosymError("Invalid model configuration: " + "; ".join(problems) + ".")
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["relations"] = list(self.relations)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> ModelConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise NeurosymError(f"Model configuration has unknown field(s) {unknown}.")
+        try:
+            return cls(**data)
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise NeurosymError(f"Model configuration is malformed ({exc}).") from None
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    @classmethod
+    def from_json(cls, text: str) -> ModelConfig:
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise NeurosymError(f"Model configuration is not valid JSON ({exc}).") from None
+        if not isinstance(data, dict):
+            raise NeurosymError("Model configuration must be a JSON object.")
+        return cls.from_dict(data)
