@@ -118,9 +118,10 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.verbose:
         print(json.dumps(s, indent=2))
     if args.execute:
-        from neurosym.sim.execute import execute_and_report
+        from neurosym.cli.simulate import report_execution
 
-        holds = execute_and_report(scene, plan, goal, args.domain)
+        domain = load_domain(args.domain) if args.domain else default_domain()
+        holds, _ = report_execution(scene, plan, goal, domain)
         return 0 if plan.found and holds else 1
     return 0 if plan.found else 1
 

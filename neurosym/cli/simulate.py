@@ -1,0 +1,102 @@
+"""Simulator commands: ``neurosym scene new`` and ``neurosym execute``.
+
+The simulator is imported only when one of these runs, so the planning
+commands start fast and work where pybullet is not wanted.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from neurosym.lang.domain import Domain, default_domain, load_domain
+from neurosym.lang.goal import Goal, load_goal
+from neurosym.plan import Plan, load_plan
+from neurosym.scene import Scene, load_scene, save_scene
+
+FAMILIES = ("shelf", "table", "drawer")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    scene = sub.add_parser("scene", help="make or convert scene files")
+    scene_sub = scene.add_subparsers(dest="scene_command", metavar="SUBCOMMAND", required=True)
+    new = scene_sub.add_parser("new", help="generate a random simulator scene")
+    new.add_argument("--env", choices=FAMILIES, required=True, help="environment family")
+    new.add_argument("--objects", type=int, default=None, help="number of objects (default 2-6)")
+    new.add_argument(
+        "--split", choices=("train", "heldout"), default="train", help="object library to draw from"
+    )
+    new.add_argument("--seed", type=int, default=0)
+    new.add_argument("--out", required=True, help="scene .npz to write")
+    new.set_defaults(handler=run_scene_new)
+
+    ex = sub.add_parser(
+        "execute",
+        help="run a plan in the simulator and report what changed",
+        description="Rebuild SCENE's world from its 'sim' key, run PLAN's steps in physics and "
+        "print the relations that changed. With --goal: exit 0 when the goal holds afterwards, "
+        "1 when not; without: 0 when every step completed. 2 on bad input.",
+    )
+    ex.add_argument("scene", help="scene .npz written by the simulator (with a 'sim' key)")
+    ex.add_argument("plan", help="plan.json (PLAN.json:N runs the first N steps)")
+    ex.add_argument("--goal", help="goal file to check on the world afterwards")
+    ex.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
+    ex.add_argument("--out", help="write the observation after the plan here")
+    ex.set_defaults(handler=run_execute)
+
+
+def run_scene_new(args: argparse.Namespace) -> int:
+    from neurosym.sim.scenes import generate_world, observe
+
+    with generate_world(args.env, args.seed, args.split, args.objects) as world:
+        scene, labels = observe(world)
+    save_scene(scene, args.out)
+    hidden = ", ".join(labels.hidden()) or "none"
+    print(
+        f"wrote {args.out}: {args.env}, {scene.num_segments} segments "
+        f"({', '.join(scene.names)}); unobserved: {hidden}"
+    )
+    return 0
+
+
+def report_execution(
+    scene: Scene, plan: Plan, goal: Goal | None, domain: Domain
+) -> tuple[bool, Scene]:
+    """Execute and print step results, changed relations and goal literals; True if fine."""
+    from neurosym.sim.execute import execute_plan, goal_achieved
+
+    execution = execute_plan(scene, plan)
+    for k, (step, result) in enumerate(zip(plan.steps, execution.results, strict=False), 1):
+        status = "ok" if result.ok else f"FAILED: {result.reason}"
+        print(
+            f"step {k}: {step.skill}({step.object}) {status} "
+            f"(tracking error {result.error * 100:.1f} cm)"
+        )
+    if len(execution.results) < len(plan.steps):
+        print(
+            f"stopped after step {len(execution.results)}; "
+            f"{len(plan.steps) - len(execution.results)} step(s) not run"
+        )
+    gained, lost = execution.changed()
+    print("relations now true: " + (", ".join(gained) or "none"))
+    print("relations now false: " + (", ".join(lost) or "none"))
+    if goal is None:
+        return execution.completed, execution.scene
+    holds, truth = goal_achieved(goal, domain, execution.after)
+    for lit, value in zip(goal.literals, truth, strict=True):
+        print(f"  {'holds' if value else 'FAILS'}  {lit.text}")
+    print("goal achieved in simulation" if holds else "goal NOT achieved in simulation")
+    return holds, execution.scene
+
+
+def run_execute(args: argparse.Namespace) -> int:
+    from neurosym.sim.scenes import world_from_scene
+
+    scene = load_scene(args.scene)
+    world_from_scene(scene).close()  # a scene without a usable 'sim' key fails here, cleanly
+    domain = load_domain(args.domain) if args.domain else default_domain()
+    plan = load_plan(args.plan, domain, scene.names)
+    goal = load_goal(args.goal, scene, domain) if args.goal else None
+    ok, after = report_execution(scene, plan, goal, domain)
+    if args.out:
+        save_scene(after, args.out)
+    return 0 if ok else 1

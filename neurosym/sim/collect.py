@@ -1,0 +1,323 @@
+"""Transition datasets for training: episodes of consecutive skills in physics.
+
+Each episode is a fresh random world; K skills run one after another and the
+world is observed before and after each, with labels from full geometry and
+the commanded and achieved parameters (docs/ARCHITECTURE.md has the format).
+Skills mix purposeful proposals (a free spot on another support, pushes
+where the pusher has room), occluding ones at a controlled rate, and uniform
+samples inside the domain's bounds, so that relation changes and no-changes
+are both common.
+
+Shards are the unit of work, resumption and determinism: shard k's episodes
+depend only on (seed, k), a finished shard is written atomically and listed
+in the manifest, and a restarted collection skips what is listed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from neurosym.atomic import write_text
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain, default_domain
+from neurosym.relations import RELATIONS
+from neurosym.scene import atomic_savez, sample_points
+from neurosym.sim.labels import Labels, newly_hidden
+from neurosym.sim.proposals import Proposal, occluding_place, occluding_push, random_skill
+from neurosym.sim.scenes import generate_world, observe
+from neurosym.sim.world import World
+
+FAMILIES = ("shelf", "table", "drawer")
+MANIFEST_FORMAT = "neurosym-transitions/1"
+#: Segments an episode is padded to (furniture parts plus objects never exceed it).
+MAX_SEGMENTS = 12
+#: A pick-and-place target counts as resting on a part whose top is this close below it.
+SUPPORT_SNAP = 0.03
+
+
+@dataclass(frozen=True)
+class CollectSettings:
+    envs: tuple[str, ...] = FAMILIES
+    episodes: int = 100
+    steps: int = 3
+    seed: int = 0
+    points: int = 128
+    episodes_per_shard: int = 10
+    heldout_fraction: float = 0.2
+    occlusion_rate: float = 0.15
+    uniform_rate: float = 0.15
+    push_rate: float = 0.45
+    objects: tuple[int, int] = (2, 6)
+
+    @property
+    def shards(self) -> int:
+        return math.ceil(self.episodes / self.episodes_per_shard)
+
+
+def support_under(labels: Labels, target: int, x: float, y: float, z: float) -> int:
+    """The segment a bottom-centre at (x, y, z) would rest on or in, -1 for none (the floor)."""
+    lo, hi = labels.boxes.lo, labels.boxes.hi
+    best, best_top = -1, -np.inf
+    for s in range(len(lo)):
+        if s == target or not (lo[s, 0] <= x <= hi[s, 0] and lo[s, 1] <= y <= hi[s, 1]):
+            continue
+        top = hi[s, 2] if hi[s, 2] <= z + SUPPORT_SNAP else lo[s, 2]
+        if top <= z + SUPPORT_SNAP and top > best_top:
+            best, best_top = s, top
+    return best
+
+
+def _uniform_proposal(
+    world: World, domain: Domain, rng: np.random.Generator, push_rate: float
+) -> Proposal:
+    objects = world.objects()
+    name = objects[int(rng.integers(len(objects)))].name
+    skill = domain.skills["push" if rng.random() < push_rate else "pick_place"]
+    low, high = skill.bounds
+    return Proposal(skill.name, name, tuple(float(v) for v in rng.uniform(low, high)))
+
+
+def _propose(
+    world: World, domain: Domain, rng: np.random.Generator, s: CollectSettings
+) -> tuple[Proposal, bool]:
+    """The next skill, and whether it was meant to hide an object."""
+    u = rng.random()
+    if u < s.occlusion_rate:
+        first, second = (occluding_push, occluding_place)
+        if rng.random() < 0.5:
+            first, second = second, first
+        found = first(world, rng) or second(world, rng)
+        if found is not None:
+            return found, True
+    if u < s.occlusion_rate + s.uniform_rate:
+        return _uniform_proposal(world, domain, rng, s.push_rate), False
+    found = random_skill(world, rng, p_push=s.push_rate)
+    if found is None:
+        return _uniform_proposal(world, domain, rng, s.push_rate), False
+    return found, False
+
+
+def _sample_observation(scene, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    s = scene.num_segments
+    points = np.zeros((MAX_SEGMENTS, n, 3), np.float16)
+    observed = np.zeros(MAX_SEGMENTS, bool)
+    for i in range(s):
+        own = scene.segment_points(i)
+        if len(own):
+            points[i] = sample_points(own, n, rng).astype(np.float16)
+            observed[i] = True
+    return points, observed
+
+
+def collect_episode(
+    env: str, seed: int, heldout: bool, settings: CollectSettings, domain: Domain
+) -> dict[str, np.ndarray]:
+    """One episode's arrays (without the leading E axis)."""
+    rng = np.random.default_rng([seed, 1])
+    k, n, smax = settings.steps, settings.points, MAX_SEGMENTS
+    lo_n, hi_n = settings.objects
+    count = int(rng.integers(lo_n, hi_n + 1))
+    skills = tuple(domain.skills)
+    d = max(len(sk.parameters) for sk in domain.skills.values())
+    out = {
+        "points": np.zeros((k + 1, smax, n, 3), np.float16),
+        "observed": np.zeros((k + 1, smax), bool),
+        "valid": np.zeros(smax, bool),
+        "movable": np.zeros(smax, bool),
+        "relations": np.zeros((k + 1, smax, smax, len(RELATIONS)), bool),
+        "centre": np.zeros((k + 1, smax, 3), np.float32),
+        "skill": np.zeros(k, np.int8),
+        "target": np.zeros(k, np.int16),
+        "support": np.full(k, -1, np.int16),
+        "params": np.zeros((k, d), np.float32),
+        "achieved": np.full((k, d), np.nan, np.float32),
+        "step_ok": np.zeros(k, bool),
+        "occluded": np.zeros(k, bool),
+        "names": np.full(smax, "", dtype="<U32"),
+    }
+    split = "heldout" if heldout else "train"
+    with generate_world(env, seed, split, count) as world:
+        scene, labels = observe(world)
+        s = scene.num_segments
+        if s > smax:
+            raise NeurosymError(f"episode seed {seed}: {s} segments exceed MAX_SEGMENTS={smax}")
+        out["valid"][:s] = True
+        out["movable"][:s] = np.array(scene.kind) == "object"
+        out["names"][:s] = scene.names
+
+        def record(t: int, scene, labels: Labels) -> None:
+            out["points"][t], out["observed"][t] = _sample_observation(scene, n, rng)
+            out["relations"][t, :s, :s] = labels.relations
+            out["centre"][t, :s] = labels.position
+
+        record(0, scene, labels)
+        for t in range(k):
+            proposal, _ = _propose(world, domain, rng, settings)
+            target = scene.names.index(proposal.object)
+            params = np.asarray(proposal.params, np.float32)
+            if proposal.skill == "pick_place":
+                support = (
+                    scene.names.index(proposal.support)
+                    if proposal.support
+                    else support_under(labels, target, *proposal.params)
+                )
+                out["support"][t] = support
+            result = proposal.execute(world)
+            after_scene, after = observe(world)
+            out["skill"][t] = skills.index(proposal.skill)
+            out["target"][t] = target
+            out["params"][t, : len(params)] = params
+            out["achieved"][t, : len(result.achieved)] = result.achieved
+            out["step_ok"][t] = result.ok
+            hidden = set(newly_hidden(labels, after))
+            out["occluded"][t] = any(after.kind[after.names.index(h)] == "object" for h in hidden)
+            record(t + 1, after_scene, after)
+            scene, labels = after_scene, after
+    return out
+
+
+def _episode_plan(settings: CollectSettings, index: int) -> tuple[str, int, bool]:
+    """Environment, world seed and object split of episode ``index``: a function of the seed."""
+    rng = np.random.default_rng([settings.seed, index, 7])
+    env = settings.envs[index % len(settings.envs)]
+    heldout = bool(rng.random() < settings.heldout_fraction)
+    world_seed = int(rng.integers(0, 2**31 - 1))
+    return env, world_seed, heldout
+
+
+def collect_shard(out_dir: str, shard: int, settings: CollectSettings) -> tuple[str, int, float]:
+    """Collect and write one shard; returns its file name, transitions and seconds."""
+    start = time.perf_counter()
+    domain = default_domain()
+    first = shard * settings.episodes_per_shard
+    last = min(settings.episodes, first + settings.episodes_per_shard)
+    episodes, envs, heldouts = [], [], []
+    for e in range(first, last):
+        env, world_seed, heldout = _episode_plan(settings, e)
+        episodes.append(collect_episode(env, world_seed, heldout, settings, domain))
+        envs.append(settings.envs.index(env))
+        heldouts.append(heldout)
+    arrays = {key: np.stack([ep[key] for ep in episodes]) for key in episodes[0]}
+    arrays["env"] = np.array([FAMILIES.index(settings.envs[i]) for i in envs], np.int8)
+    arrays["heldout"] = np.array(heldouts, bool)
+    name = f"shard_{shard:05d}.npz"
+    atomic_savez(Path(out_dir) / name, arrays)
+    return name, len(episodes) * settings.steps, time.perf_counter() - start
+
+
+def _manifest(settings: CollectSettings, domain: Domain, finished: list[str]) -> dict:
+    return {
+        "format": MANIFEST_FORMAT,
+        "relations": list(RELATIONS),
+        "skills": {name: list(sk.param_names) for name, sk in domain.skills.items()},
+        "param_bounds": {
+            name: {"low": sk.bounds[0].tolist(), "high": sk.bounds[1].tolist()}
+            for name, sk in domain.skills.items()
+        },
+        "envs": list(FAMILIES),
+        "S": MAX_SEGMENTS,
+        "P": settings.points,
+        "K": settings.steps,
+        "settings": {
+            k: list(v) if isinstance(v, tuple) else v for k, v in asdict(settings).items()
+        },
+        "shards": sorted(finished),
+        "episodes": sum(_shard_size(settings, s) for s in _indices(finished)),
+        "transitions": sum(_shard_size(settings, s) for s in _indices(finished)) * settings.steps,
+    }
+
+
+def _indices(names: list[str]) -> list[int]:
+    return [int(n[len("shard_") : -len(".npz")]) for n in names]
+
+
+def _shard_size(settings: CollectSettings, shard: int) -> int:
+    first = shard * settings.episodes_per_shard
+    return min(settings.episodes, first + settings.episodes_per_shard) - first
+
+
+def _resume(out: Path, settings: CollectSettings) -> list[str]:
+    """Shards already finished with the same settings; an error for other settings."""
+    path = out / "manifest.json"
+    if not path.exists():
+        return []
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise NeurosymError(f"{path}: cannot read the existing manifest ({exc}).") from None
+    mine = _manifest(settings, default_domain(), [])["settings"]
+    if old.get("settings") != mine:
+        raise NeurosymError(
+            f"{out}: holds a dataset collected with other settings ({old.get('settings')}); "
+            "use another --out folder or the same settings to resume."
+        )
+    return [s for s in old.get("shards", []) if (out / s).exists()]
+
+
+def collect(
+    out_dir: str | os.PathLike, settings: CollectSettings, workers: int = 1, progress: bool = True
+) -> dict:
+    """Collect (or finish collecting) a dataset; returns the final manifest."""
+    for env in settings.envs:
+        if env not in FAMILIES:
+            raise NeurosymError(f"unknown environment {env!r}; expected {', '.join(FAMILIES)}.")
+    if settings.episodes < 1 or settings.steps < 1:
+        raise NeurosymError("collect needs at least one episode of at least one step.")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    domain = default_domain()
+    finished = _resume(out, settings)
+    todo = [k for k in range(settings.shards) if f"shard_{k:05d}.npz" not in finished]
+    write_text(out / "manifest.json", json.dumps(_manifest(settings, domain, finished), indent=1))
+    from tqdm import tqdm
+
+    total = settings.episodes * settings.steps
+    bar = tqdm(
+        total=total,
+        initial=sum(_shard_size(settings, s) for s in _indices(finished)) * settings.steps,
+        unit="transition",
+        disable=not progress,
+        desc="collect",
+    )
+    start = time.perf_counter()
+    made = 0
+
+    def done(name: str, transitions: int) -> None:
+        nonlocal made
+        finished.append(name)
+        made += transitions
+        write_text(
+            out / "manifest.json", json.dumps(_manifest(settings, domain, finished), indent=1)
+        )
+        bar.update(transitions)
+
+    try:
+        if workers <= 1:
+            for k in todo:
+                name, n, _ = collect_shard(str(out), k, settings)
+                done(name, n)
+        else:
+            with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+                futures = [pool.submit(collect_shard, str(out), k, settings) for k in todo]
+                for f in futures:
+                    name, n, _ = f.result()
+                    done(name, n)
+    finally:
+        bar.close()
+    manifest = _manifest(settings, domain, finished)
+    manifest["last_run"] = {
+        "transitions": made,
+        "seconds": round(time.perf_counter() - start, 2),
+        "workers": workers,
+    }
+    write_text(out / "manifest.json", json.dumps(manifest, indent=1))
+    return manifest

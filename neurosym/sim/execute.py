@@ -1,0 +1,73 @@
+"""Executing plans in the simulator: the project's plan validator.
+
+A plan counts as achieving its goal only when, after every step ran in
+physics, the goal's literals hold on the *full geometry* of the world (the
+same labels the model was trained on), not on what the camera happens to see.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurosym.grounding import literal_probabilities
+from neurosym.lang.domain import Domain
+from neurosym.lang.goal import Goal
+from neurosym.plan import Plan
+from neurosym.relations import RELATIONS
+from neurosym.scene import Scene
+from neurosym.sim.labels import Labels
+from neurosym.sim.proposals import Proposal
+from neurosym.sim.scenes import observe, world_from_scene
+from neurosym.sim.skills import SkillResult
+
+
+@dataclass(frozen=True)
+class Execution:
+    """Per-step skill results, the labels before and after, and the final observation."""
+
+    results: tuple[SkillResult, ...]
+    before: Labels
+    after: Labels
+    scene: Scene
+
+    @property
+    def completed(self) -> bool:
+        return all(r.ok for r in self.results)
+
+    def changed(self) -> tuple[list[str], list[str]]:
+        """Base relations that became true and that became false."""
+        gained = sorted(set(self.after.true_literals()) - set(self.before.true_literals()))
+        lost = sorted(set(self.before.true_literals()) - set(self.after.true_literals()))
+        return gained, lost
+
+
+def execute_plan(scene: Scene, plan: Plan, stop_on_failure: bool = True) -> Execution:
+    """Rebuild the scene's world, run the plan's steps, observe the result."""
+    with world_from_scene(scene) as world:
+        _, before = observe(world)
+        results = []
+        for step in plan.steps:
+            proposal = Proposal(step.skill, step.object, tuple(step.params.values()), step.support)
+            result = proposal.execute(world)
+            results.append(result)
+            if not result.ok and stop_on_failure:
+                break
+        after_scene, after = observe(world)
+    return Execution(tuple(results), before, after, after_scene)
+
+
+def world_literals(goal: Goal, domain: Domain, labels: Labels) -> np.ndarray:
+    """(L,) 0/1 truth of each goal literal on the world's full geometry."""
+    order = [RELATIONS.index(r) for r in domain.relations]
+    rel = labels.relations[:, :, order].astype(np.float64)
+    movable = np.array([k == "object" for k in labels.kind], np.float64)
+    return np.asarray(literal_probabilities(goal, domain, rel, movable))
+
+
+def goal_achieved(goal: Goal, domain: Domain, labels: Labels) -> tuple[bool, np.ndarray]:
+    """Whether some disjunct fully holds in the world, and each literal's truth."""
+    truth = world_literals(goal, domain, labels) >= 0.5
+    holds = any(all(truth[i] for i in d) for d in goal.disjunct_indices)
+    return holds, truth
