@@ -118,6 +118,20 @@ def _sample_observation(scene, n: int, rng: np.random.Generator) -> tuple[np.nda
     return points, observed
 
 
+#: Worlds drawn before giving up on one in which some object found a place.
+WORLD_TRIES = 20
+
+
+def _world_with_objects(env: str, seed: int, split: str, count: int) -> World:
+    """A generated world holding at least one object (tiny furniture can fit none)."""
+    for attempt in range(WORLD_TRIES):
+        world = generate_world(env, seed + attempt * 7919, split, count)
+        if world.objects():
+            return world
+        world.close()
+    raise NeurosymError(f"no {env} world with objects found from seed {seed}.")
+
+
 def collect_episode(
     env: str, seed: int, heldout: bool, settings: CollectSettings, domain: Domain
 ) -> dict[str, np.ndarray]:
@@ -145,7 +159,7 @@ def collect_episode(
         "names": np.full(smax, "", dtype="<U32"),
     }
     split = "heldout" if heldout else "train"
-    with generate_world(env, seed, split, count) as world:
+    with _world_with_objects(env, seed, split, count) as world:
         scene, labels = observe(world)
         s = scene.num_segments
         if s > smax:

@@ -1,0 +1,94 @@
+"""``neurosym collect`` and ``neurosym dataset stats``: making and inspecting training data."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from neurosym.errors import NeurosymError
+
+FAMILIES = ("shelf", "table", "drawer")
+
+
+def _envs(text: str) -> tuple[str, ...]:
+    envs = tuple(e.strip() for e in text.split(",") if e.strip())
+    bad = [e for e in envs if e not in FAMILIES]
+    if bad or not envs:
+        raise argparse.ArgumentTypeError(
+            f"expected a comma-separated list of {', '.join(FAMILIES)}, got {text!r}"
+        )
+    return envs
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    c = sub.add_parser(
+        "collect",
+        help="collect a transition dataset in the simulator",
+        description="Run episodes of consecutive skills in physics and write shards of "
+        "observations, labels and actions (docs/ARCHITECTURE.md). Re-running the same "
+        "command resumes an interrupted collection.",
+    )
+    c.add_argument("--env", type=_envs, default=FAMILIES, help="e.g. shelf,table,drawer")
+    c.add_argument("--episodes", type=int, required=True)
+    c.add_argument("--steps", type=int, default=4, help="skills per episode")
+    c.add_argument("--out", required=True, help="dataset folder")
+    c.add_argument("--workers", type=int, default=1, help="processes (one per core)")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--points", type=int, default=128, help="points kept per segment")
+    c.add_argument(
+        "--heldout-fraction",
+        type=float,
+        default=0.2,
+        help="share of episodes drawn from the held-out object library",
+    )
+    c.add_argument(
+        "--occlusion-rate",
+        type=float,
+        default=0.15,
+        help="share of steps that try to hide an object",
+    )
+    c.add_argument("--episodes-per-shard", type=int, default=25)
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    c.set_defaults(handler=run_collect)
+
+    d = sub.add_parser("dataset", help="inspect a transition dataset")
+    dsub = d.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND", required=True)
+    s = dsub.add_parser("stats", help="transitions, relation base rates, occlusion events")
+    s.add_argument("folder")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(handler=run_stats)
+
+
+def run_collect(args: argparse.Namespace) -> int:
+    from neurosym.sim.collect import CollectSettings, collect
+
+    for name in ("episodes", "steps", "workers", "points", "episodes_per_shard"):
+        if getattr(args, name) < 1:
+            raise NeurosymError(f"--{name.replace('_', '-')} must be at least 1.")
+    settings = CollectSettings(
+        envs=args.env,
+        episodes=args.episodes,
+        steps=args.steps,
+        seed=args.seed,
+        points=args.points,
+        episodes_per_shard=args.episodes_per_shard,
+        heldout_fraction=args.heldout_fraction,
+        occlusion_rate=args.occlusion_rate,
+    )
+    manifest = collect(args.out, settings, workers=args.workers, progress=not args.quiet)
+    run = manifest["last_run"]
+    rate = run["transitions"] / run["seconds"] if run["seconds"] else 0.0
+    print(
+        f"{args.out}: {manifest['transitions']} transitions in {len(manifest['shards'])} shards; "
+        f"this run made {run['transitions']} in {run['seconds']:.1f} s ({rate:.1f}/s, "
+        f"{args.workers} workers)"
+    )
+    return 0
+
+
+def run_stats(args: argparse.Namespace) -> int:
+    from neurosym.dataset_stats import dataset_stats, format_stats
+
+    stats = dataset_stats(args.folder)
+    print(json.dumps(stats, indent=2) if args.json else format_stats(stats))
+    return 0
