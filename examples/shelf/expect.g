@@ -1,0 +1,5 @@
+# shelf example (examples/make_examples.py, seed 0)
+on(cyan_chips, shelf_top)
+on(purple_box, shelf_middle)
+on(pink_box, shelf_bottom)
+not on(cyan_chips, shelf_bottom)

@@ -1,0 +1,5 @@
+# table example (examples/make_examples.py, seed 0)
+on(pink_can, table)
+on(yellow_can, table)
+on(white_can, low_table)
+not inside(pink_can, bin)
