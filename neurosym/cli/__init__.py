@@ -15,7 +15,7 @@ from neurosym import __version__
 from neurosym.errors import NeurosymError
 
 #: Modules under neurosym.cli that contribute sub-commands, in help order.
-COMMAND_MODULES = ("check", "show", "solve", "simulate", "data", "learn")
+COMMAND_MODULES = ("check", "show", "solve", "scene_cmds", "simulate", "data", "learn")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,4 +1,4 @@
-"""Simulator commands: ``neurosym scene new`` and ``neurosym execute``.
+"""``neurosym execute``: run a plan in the simulator, the project's plan validator.
 
 The simulator is imported only when one of these runs, so the planning
 commands start fast and work where pybullet is not wanted.
@@ -13,22 +13,8 @@ from neurosym.lang.goal import Goal, load_goal
 from neurosym.plan import Plan, load_plan
 from neurosym.scene import Scene, load_scene, save_scene
 
-FAMILIES = ("shelf", "table", "drawer")
-
 
 def register(sub: argparse._SubParsersAction) -> None:
-    scene = sub.add_parser("scene", help="make or convert scene files")
-    scene_sub = scene.add_subparsers(dest="scene_command", metavar="SUBCOMMAND", required=True)
-    new = scene_sub.add_parser("new", help="generate a random simulator scene")
-    new.add_argument("--env", choices=FAMILIES, required=True, help="environment family")
-    new.add_argument("--objects", type=int, default=None, help="number of objects (default 2-6)")
-    new.add_argument(
-        "--split", choices=("train", "heldout"), default="train", help="object library to draw from"
-    )
-    new.add_argument("--seed", type=int, default=0)
-    new.add_argument("--out", required=True, help="scene .npz to write")
-    new.set_defaults(handler=run_scene_new)
-
     ex = sub.add_parser(
         "execute",
         help="run a plan in the simulator and report what changed",
@@ -42,20 +28,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     ex.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
     ex.add_argument("--out", help="write the observation after the plan here")
     ex.set_defaults(handler=run_execute)
-
-
-def run_scene_new(args: argparse.Namespace) -> int:
-    from neurosym.sim.scenes import generate_world, observe
-
-    with generate_world(args.env, args.seed, args.split, args.objects) as world:
-        scene, labels = observe(world)
-    save_scene(scene, args.out)
-    hidden = ", ".join(labels.hidden()) or "none"
-    print(
-        f"wrote {args.out}: {args.env}, {scene.num_segments} segments "
-        f"({', '.join(scene.names)}); unobserved: {hidden}"
-    )
-    return 0
 
 
 def report_execution(
