@@ -68,6 +68,10 @@ class SceneError(NeurosymError):
     """A scene file that cannot be read or breaks DESIGN.md's format."""
 
 
+class SensorError(NeurosymError):
+    """A camera image, calibration file, names file or point cloud that cannot make a scene."""
+
+
 @dataclass(frozen=True)
 class Diagnostic:
     """A warning or note about a source file that does not stop compilation."""

@@ -151,3 +151,26 @@ def relation_tensor(
         raise ValueError(f"no geometric definition for relation(s) {unknown}")
     out = np.stack([table[r] for r in relations], axis=-1)
     return out & pair_ok[..., None]
+
+
+#: A placement target counts as resting on a segment whose top is this close below it.
+SUPPORT_SNAP = 0.03
+
+
+def support_under(lo: np.ndarray, hi: np.ndarray, target: int, x: float, y: float, z: float) -> int:
+    """The segment a bottom-centre released at (x, y, z) would rest on or in; -1 for the floor.
+
+    This is how an action's support is named when its parameters were not
+    aimed at one (uniform samples): the collector labels its data with it and
+    the sampling planners use it, so the model sees the same convention.
+    """
+    best, best_top = -1, -np.inf
+    for s in range(len(lo)):
+        if s == target or np.isnan(lo[s, 0]):
+            continue
+        if not (lo[s, 0] <= x <= hi[s, 0] and lo[s, 1] <= y <= hi[s, 1]):
+            continue
+        top = hi[s, 2] if hi[s, 2] <= z + SUPPORT_SNAP else lo[s, 2]
+        if top <= z + SUPPORT_SNAP and top > best_top:
+            best, best_top = s, top
+    return best

@@ -48,6 +48,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="share of steps that try to hide an object",
     )
     c.add_argument("--episodes-per-shard", type=int, default=25)
+    c.add_argument(
+        "--noise",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="render through the realistic sensor model (depth noise, dropped pixels, ragged "
+        "masks, cleaned as from-rgbd cleans); --no-noise for exact views (default: on)",
+    )
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(handler=run_collect)
 
@@ -74,6 +81,7 @@ def run_collect(args: argparse.Namespace) -> int:
         episodes_per_shard=args.episodes_per_shard,
         heldout_fraction=args.heldout_fraction,
         occlusion_rate=args.occlusion_rate,
+        noise=args.noise,
     )
     manifest = collect(args.out, settings, workers=args.workers, progress=not args.quiet)
     run = manifest["last_run"]

@@ -26,6 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--lr", type=float, default=1e-3)
     t.add_argument("--patience", type=int, default=5, help="epochs without improvement")
     t.add_argument("--threads", type=int, default=None, help="torch threads (default: cores)")
+    t.add_argument("--time-limit", type=float, default=None,
+                   help="stop before an epoch that would end after this many seconds")
     t.add_argument("--model-json", default="{}", help="sizes, e.g. '{\"width\": 64}'")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(handler=run_train)
@@ -67,6 +69,7 @@ def run_train(args: argparse.Namespace) -> int:
         model_overrides=overrides,
         threads=args.threads,
         progress=not args.quiet,
+        time_limit=args.time_limit,
     )
     print(
         f"{args.out}: best epoch {metrics['best_epoch']} of {metrics['epochs_run']}, "

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from dataclasses import replace
 
-from neurosym.scene import save_scene
+from neurosym.errors import NeurosymError
+from neurosym.scene import Scene, load_scene, save_scene
+from neurosym.sensors.rgbd import DEPTH_SCALE
 
 FAMILIES = ("shelf", "table", "drawer")
 
@@ -22,6 +26,56 @@ def register(sub: argparse._SubParsersAction) -> None:
     new.add_argument("--out", required=True, help="scene .npz to write")
     new.set_defaults(handler=run_scene_new)
 
+    rgbd = scene_sub.add_parser(
+        "from-rgbd",
+        help="make a scene from a depth image, an instance mask and the camera calibration",
+        description="Back-project the masked pixels of a depth image into DESIGN.md's world "
+        "frame and clean each segment's cloud (statistical outlier removal). Conventions "
+        "(OpenCV pixels and camera axes: x right, y down, z forward; camera-to-world "
+        "extrinsics) are in docs/real-robot.md.",
+    )
+    rgbd.add_argument("--depth", required=True, help="16-bit PNG (see --depth-scale) or .npy (m)")
+    rgbd.add_argument("--mask", required=True, help="instance ids, PNG or .npy; 0 = background")
+    rgbd.add_argument(
+        "--intrinsics", required=True, help='JSON: {"fx", "fy", "cx", "cy"}, "K" or open3d form'
+    )
+    rgbd.add_argument(
+        "--extrinsics", help="JSON 4x4 camera-to-world matrix (default: camera frame = world)"
+    )
+    rgbd.add_argument("--names", help="lines 'id name [kind]' (default: segment_<id>, no kinds)")
+    rgbd.add_argument("--rgb", help="colour image of the same size (PNG or JPEG)")
+    rgbd.add_argument(
+        "--depth-scale",
+        type=float,
+        default=DEPTH_SCALE,
+        help="PNG depth units per metre (default 1000: millimetres)",
+    )
+    rgbd.add_argument("--voxel", type=float, help="thin each segment to one point per voxel (m)")
+    rgbd.add_argument(
+        "--keep-outliers",
+        action="store_true",
+        help="skip the statistical outlier removal (for masks and depth already cleaned)",
+    )
+    rgbd.add_argument("--out", required=True, help="scene .npz to write")
+    rgbd.set_defaults(handler=run_scene_from_rgbd)
+
+    ply = scene_sub.add_parser(
+        "from-ply",
+        help="make a scene from a folder of per-segment .ply / .pcd files",
+        description="One point-cloud file per segment, named after it (world frame, metres); "
+        "an optional kinds.json {name: object|environment} gives the scene its kinds.",
+    )
+    ply.add_argument("folder", help="folder of <segment name>.ply / .pcd files")
+    ply.add_argument("--out", required=True, help="scene .npz to write")
+    ply.set_defaults(handler=run_scene_from_ply)
+
+    export = scene_sub.add_parser(
+        "export", help="write a scene as one PLY per segment (for MeshLab, CloudCompare)"
+    )
+    export.add_argument("scene", help="scene .npz file")
+    export.add_argument("--ply", required=True, help="folder to write <segment>.ply files into")
+    export.set_defaults(handler=run_scene_export)
+
 
 def run_scene_new(args: argparse.Namespace) -> int:
     from neurosym.sim.scenes import generate_world, observe
@@ -34,4 +88,59 @@ def run_scene_new(args: argparse.Namespace) -> int:
         f"wrote {args.out}: {args.env}, {scene.num_segments} segments "
         f"({', '.join(scene.names)}); unobserved: {hidden}"
     )
+    return 0
+
+
+def _summary(scene: Scene) -> str:
+    """One line: totals, then each segment with its point count."""
+    counts = ", ".join(f"{n} ({c})" for n, c in zip(scene.names, scene.point_counts, strict=True))
+    kinds = "with kinds" if scene.kind is not None else "no kinds"
+    return f"{len(scene.points)} points, {scene.num_segments} segments, {kinds}: {counts}"
+
+
+def run_scene_from_rgbd(args: argparse.Namespace) -> int:
+    from neurosym.sensors.cleaning import Cleaning
+    from neurosym.sensors.rgbd import load_frame, read_names, scene_from_frame
+
+    if args.voxel is not None and not args.voxel > 0:
+        raise NeurosymError(f"--voxel must be a positive size in metres, got {args.voxel}.")
+    frame = load_frame(
+        args.depth, args.mask, args.intrinsics, args.extrinsics, args.rgb, args.depth_scale
+    )
+    names = read_names(args.names) if args.names else None
+    cleaning = Cleaning(voxel=args.voxel)
+    if args.keep_outliers:
+        cleaning = replace(cleaning, neighbours=0)
+    scene, report = scene_from_frame(frame, names, cleaning, where=args.mask)
+    for line in report:
+        print(f"neurosym scene from-rgbd: {line}", file=sys.stderr)
+    if args.extrinsics is None:
+        print(
+            "neurosym scene from-rgbd: warning: no --extrinsics, so the points stay in the "
+            "camera frame (z forward, y down); relations assume DESIGN.md's z-up world frame.",
+            file=sys.stderr,
+        )
+    save_scene(scene, args.out)
+    print(f"wrote {args.out}: {_summary(scene)}")
+    return 0
+
+
+def run_scene_from_ply(args: argparse.Namespace) -> int:
+    from neurosym.sensors.ply import scene_from_ply
+
+    scene = scene_from_ply(args.folder)
+    save_scene(scene, args.out)
+    print(f"wrote {args.out}: {_summary(scene)}")
+    return 0
+
+
+def run_scene_export(args: argparse.Namespace) -> int:
+    from neurosym.sensors.ply import export_ply
+
+    written, skipped = export_ply(load_scene(args.scene), args.ply)
+    if skipped:
+        print(
+            f"neurosym scene export: no points, not written: {', '.join(skipped)}", file=sys.stderr
+        )
+    print(f"wrote {len(written)} files to {args.ply}")
     return 0

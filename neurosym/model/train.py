@@ -355,6 +355,7 @@ def train(
     device: str | None = None,
     threads: int | None = None,
     progress: bool = True,
+    time_limit: float | None = None,
 ) -> dict:
     """Train a model on a transition dataset; write ``out_dir`` and return its metrics.
 
@@ -368,6 +369,8 @@ def train(
     ``threads`` defaults to every core (shared among the ranks on one
     machine); on a machine busy with other work, fewer threads are much
     faster, since PyTorch's CPU threads spin while they wait for each other.
+    ``time_limit`` (seconds) ends training before an epoch that would run
+    past it, so a training budget holds like every other budget.
     Ranks other than 0 return an empty dict.
     """
     if epochs < 1:
@@ -432,6 +435,11 @@ def train(
     best, best_epoch, waited, stopped_early = math.inf, -1, 0, False
     start, last_plot = time.perf_counter(), -math.inf
     for epoch in range(epochs):
+        if time_limit is not None and history:
+            per_epoch = (time.perf_counter() - start) / len(history)
+            if time.perf_counter() - start + per_epoch > time_limit:
+                stopped_early = True  # the next epoch would overrun the wall-clock budget
+                break
         train_set.set_epoch(epoch)
         if train_sampler is not None:
             train_sampler.set_epoch(epoch)

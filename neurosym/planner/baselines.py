@@ -9,34 +9,29 @@ exist to measure what best-first search buys for the same model.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.choices import ChoiceGenerator
+from neurosym.planner.choices import Choice
 from neurosym.planner.scoring import score_prediction
-from neurosym.planner.search import Clock, SearchConfig, SearchResult
+from neurosym.planner.search import Clock, Planner, SearchConfig, SearchResult
 from neurosym.planner.successor import Prediction, Successor
-from neurosym.planner.tree import Node, SearchTree
+from neurosym.planner.tree import Node
+from neurosym.relations import support_under
 from neurosym.scene import Scene
 
 
-class _Baseline:
+class _Baseline(Planner):
     """What the baselines share: tree bookkeeping, scoring and the result."""
 
     def __init__(
         self, successor: Successor, scene: Scene, goal: Goal, domain: Domain, config: SearchConfig
     ) -> None:
-        self.successor, self.scene, self.goal, self.domain = successor, scene, goal, domain
-        self.config = config
-        self.rng = np.random.default_rng(config.seed)
-        self.choices = ChoiceGenerator(scene, domain, goal)
-        self.tree = SearchTree(
-            scene.names,
-            tuple(lit.text for lit in goal.literals),
-            {name: skill.param_names for name, skill in domain.skills.items()},
-        )
+        super().__init__(successor, scene, goal, domain, config)
         self.evaluated = 0
 
     def _score(self, pred):
@@ -60,9 +55,12 @@ class _Baseline:
         self.tree.nodes.append(node)
         return node
 
-    def _step(self, pred, index, batch: ActionBatch):
+    def _step(self, pred, index, batch: ActionBatch, clock: Clock):
         self.evaluated += len(batch)
-        return self.successor.successors(pred, index, batch)
+        start = time.perf_counter()
+        out = self.successor.successors(pred, index, batch)
+        clock.record(len(batch), time.perf_counter() - start)
+        return out
 
     def _result(self, end: Node, clock: Clock) -> SearchResult:
         path = self.tree.path(end.id)
@@ -76,6 +74,24 @@ class _Baseline:
             **self.successor.stats.as_json(),
         }
         return SearchResult(end.goal, [self.tree.nodes[i] for i in path[1:]], self.tree, stats)
+
+
+def _supports(pred: Prediction, index: np.ndarray, skill, targets: np.ndarray, params: np.ndarray):
+    """Per sample, the segment a uniform placement lands on (-1 for skills without support)."""
+    if skill.support is None:
+        return np.full(len(targets), -1)
+    rows = np.broadcast_to(index, (len(targets),))
+    return np.array(
+        [
+            support_under(pred.lo[r], pred.hi[r], int(t), *(float(v) for v in p[:3]))
+            for r, t, p in zip(rows, targets, params, strict=True)
+        ]
+    )
+
+
+def _unsupported(choices: list[Choice]) -> list[Choice]:
+    """One choice per (skill, object): uniform samples pick their own support."""
+    return list(dict.fromkeys(Choice(c.skill, c.target, -1) for c in choices))
 
 
 class GreedyCEM(_Baseline):
@@ -93,18 +109,23 @@ class GreedyCEM(_Baseline):
                 pred.relations[index], pred.movable[index], cfg.threshold
             )
             best = None  # (score, child prediction, position, batch)
-            for choice in allowed:
+            out_of_time = False
+            for choice in _unsupported(allowed):
                 skill = self.domain.skills[choice.skill]
                 low, high = skill.bounds
                 params = self.rng.uniform(low, high, size=(n, len(low)))
+                targets = np.full(n, choice.target)
                 for it in range(cfg.cem_iterations):
+                    if clock.affordable() < n:  # a batch that would overrun the time limit
+                        out_of_time = True
+                        break
                     batch = ActionBatch(
                         choice.skill,
-                        np.full(n, choice.target),
-                        np.full(n, choice.support),
+                        targets,
+                        _supports(pred, np.asarray(index), skill, targets, params),
                         params,
                     )
-                    child = self._step(pred, index, batch)
+                    child = self._step(pred, index, batch, clock)
                     scores = self._score(child)
                     ranked = np.where(child.valid, scores.score, -1.0)
                     j = int(np.argmax(ranked))
@@ -115,7 +136,7 @@ class GreedyCEM(_Baseline):
                         mean = elite.mean(axis=0)
                         std = np.maximum(elite.std(axis=0), 0.02 * (high - low))
                         params = np.clip(self.rng.normal(mean, std, (n, len(low))), low, high)
-                if clock.affordable() <= 0:
+                if out_of_time:
                     break
             if best is None:
                 break
@@ -134,43 +155,72 @@ class RandomShooting(_Baseline):
         root = self._node(None, None, root_pred, 0, self._score(root_pred))
         if root.goal:
             return self._result(root, clock)
-        allowed = self.choices.allowed(root_pred.relations[0], root_pred.movable[0], cfg.threshold)
+        candidates = _unsupported(self.choices.candidates(root_pred.movable[0]))
         m = cfg.shooting_sequences
         pred, rows = root_pred, np.zeros(m, int)
+        # A sequence stays alive while every step was valid and allowed by its
+        # precondition in the state the sequence had reached.
+        alive = np.ones(m, bool)
         history: list[tuple] = []  # per depth: (prediction, per-sequence action, scores)
         best_seq, best_key = None, None
         for depth in range(cfg.max_depth):
-            if not allowed or clock.affordable() <= 0:
+            if not candidates or clock.affordable() <= 0:
                 break
-            picks = self.rng.integers(0, len(allowed), size=m)
+            allowed = np.stack(
+                [
+                    self.choices.precondition_probability(c, pred.relations, pred.movable)[rows]
+                    >= cfg.threshold
+                    for c in candidates
+                ],
+                axis=1,
+            )
+            alive &= allowed.any(axis=1)
+            picks = np.argmax(np.where(allowed, self.rng.random(allowed.shape), -1.0), axis=1)
             children, actions = [], [None] * m
             order = np.zeros(m, int)
             offset = 0
-            for skill_name in sorted({allowed[p].skill for p in picks}):
-                members = np.flatnonzero([allowed[p].skill == skill_name for p in picks])
-                low, high = self.domain.skills[skill_name].bounds
-                batch = ActionBatch(
-                    skill_name,
-                    np.array([allowed[picks[i]].target for i in members]),
-                    np.array([allowed[picks[i]].support for i in members]),
-                    self.rng.uniform(low, high, size=(len(members), len(low))),
+            for skill_name in sorted({candidates[p].skill for p in picks[alive]}):
+                members = np.flatnonzero(
+                    alive & np.array([candidates[p].skill == skill_name for p in picks])
                 )
-                children.append((self._step(pred, rows[members], batch), members, batch))
-                for k, i in enumerate(members):
-                    actions[i] = batch.action(k)
-                    order[i] = offset + k
-                offset += len(members)
-            merged = Prediction.concat([c[0] for c in children])
+                skill = self.domain.skills[skill_name]
+                low, high = skill.bounds
+                params = self.rng.uniform(low, high, size=(len(members), len(low)))
+                for start in range(0, len(members), cfg.chunk):
+                    part = members[start : start + cfg.chunk]
+                    affordable = clock.affordable()
+                    if affordable < len(part):  # the rest would overrun the time limit
+                        alive[members[start + affordable :]] = False
+                        part = part[:affordable]
+                    if not len(part):
+                        break
+                    targets = np.array([candidates[picks[i]].target for i in part])
+                    chunk = params[start : start + len(part)]
+                    batch = ActionBatch(
+                        skill_name,
+                        targets,
+                        _supports(pred, rows[part], skill, targets, chunk),
+                        chunk,
+                    )
+                    children.append(self._step(pred, rows[part], batch, clock))
+                    for k, i in enumerate(part):
+                        actions[i] = batch.action(k)
+                        order[i] = offset + k
+                    offset += len(part)
+            if not children:
+                break
+            merged = Prediction.concat(children)
             scores = self._score(merged)
             history.append((merged, actions, order, scores))
-            for i in range(m):
+            for i in np.flatnonzero(alive):
                 j = order[i]
                 if not merged.valid[j]:
+                    alive[i] = False
                     continue
                 key = (bool(scores.reached[j]), float(scores.score[j]), -depth)
                 if best_key is None or key > best_key:
                     best_key, best_seq = key, (depth, i)
-            if best_key is not None and best_key[0]:
+            if (best_key is not None and best_key[0]) or not alive.any():
                 break
             pred, rows = merged, order
         if best_seq is None:

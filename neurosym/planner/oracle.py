@@ -13,7 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain
 from neurosym.planner.actions import ActionBatch
+from neurosym.planner.containers import may_contain
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
 from neurosym.relations import Boxes, relation_tensor
 from neurosym.scene import Scene
@@ -26,8 +28,20 @@ CONTAINER_FLOOR = 0.01
 COLLISION_SLACK = 0.002
 
 
-def settle_height(lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z: float) -> float:
-    """Height of the bottom of object ``o`` dropped at (x, y) from height ``z``."""
+def settle_height(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: int,
+    x: float,
+    y: float,
+    z: float,
+    hosts: np.ndarray | None = None,
+) -> float:
+    """Height of the bottom of object ``o`` dropped at (x, y) from height ``z``.
+
+    ``hosts`` (S,) marks the segments an object may be lowered into (containers:
+    environment parts, never another object); None: every segment.
+    """
     half = (hi[o, :2] - lo[o, :2]) / 2.0
     f_lo, f_hi = np.array([x, y]) - half, np.array([x, y]) + half
     rest = 0.0  # the floor
@@ -36,7 +50,9 @@ def settle_height(lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z:
             continue
         if not (np.all(f_lo < hi[s, :2]) and np.all(lo[s, :2] < f_hi)):
             continue
-        inside = np.all(f_lo >= lo[s, :2]) and np.all(f_hi <= hi[s, :2])
+        inside = (
+            (hosts is None or hosts[s]) and np.all(f_lo >= lo[s, :2]) and np.all(f_hi <= hi[s, :2])
+        )
         if inside and lo[s, 2] <= z < hi[s, 2] - SNAP:
             rest = max(rest, lo[s, 2] + CONTAINER_FLOOR)
         elif hi[s, 2] <= z + SNAP:
@@ -44,8 +60,11 @@ def settle_height(lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z:
     return rest
 
 
-def collides(lo: np.ndarray, hi: np.ndarray, o: int) -> bool:
-    """Object ``o``'s box overlaps some other segment's box by more than the slack."""
+def collides(lo: np.ndarray, hi: np.ndarray, o: int, hosts: np.ndarray | None = None) -> bool:
+    """Object ``o``'s box overlaps some other segment's box by more than the slack.
+
+    ``hosts`` as for :func:`settle_height`: only those may hold ``o`` inside their box.
+    """
     others = np.ones(len(lo), bool)
     others[o] = False
     others &= ~np.isnan(lo[:, 0])
@@ -53,10 +72,12 @@ def collides(lo: np.ndarray, hi: np.ndarray, o: int) -> bool:
     if not len(overlap):
         return False
     # An object in a container overlaps the container's whole box; only its walls
-    # and floor would collide, so a box fully within another one is allowed.
+    # and floor would collide, so a box fully within a host's box is allowed.
     within = np.all(lo[o] >= lo[others] - COLLISION_SLACK, axis=1) & np.all(
         hi[o][:2] <= hi[others][:, :2] + COLLISION_SLACK, axis=1
     )
+    if hosts is not None:
+        within &= hosts[others]
     hit = np.all(overlap > COLLISION_SLACK, axis=1) & ~within
     return bool(hit.any())
 
@@ -66,8 +87,10 @@ class OracleSuccessor:
 
     name = "oracle"
 
-    def __init__(self, relations: tuple[str, ...]) -> None:
+    def __init__(self, relations: tuple[str, ...], domain: Domain | None = None) -> None:
         self.relations = relations
+        self.domain = domain
+        self._hosts: np.ndarray | None = None
         self.stats = SuccessorStats()
         self._movable: np.ndarray | None = None
 
@@ -88,6 +111,12 @@ class OracleSuccessor:
             )
         with Timer(self.stats, "encode_seconds"):
             self._movable = movable
+            containers = (
+                np.ones(len(movable), bool)
+                if self.domain is None
+                else may_contain(scene, self.domain)
+            )
+            self._hosts = ~movable & containers  # objects are never containers here
             b = scene.boxes()
             boxes = np.stack([b.lo, b.hi], axis=1)[None]
             return self._predict(boxes, np.ones(1, bool))
@@ -119,6 +148,7 @@ class OracleSuccessor:
             )
         lo[o] = [x - size[0] / 2, y - size[1] / 2, 0.0]
         hi[o] = [x + size[0] / 2, y + size[1] / 2, size[2]]
-        bottom = settle_height(lo, hi, o, x, y, z)
+        hosts = self._hosts
+        bottom = settle_height(lo, hi, o, x, y, z, hosts)
         lo[o, 2], hi[o, 2] = bottom, bottom + size[2]
-        return not collides(lo, hi, o)
+        return not collides(lo, hi, o, hosts)

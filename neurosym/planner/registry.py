@@ -15,7 +15,7 @@ PLANNERS = {"best-first": BestFirstSearch, "cem": GreedyCEM, "random": RandomSho
 def make_successor(model: str | None, domain: Domain) -> Successor:
     """``oracle`` for the geometric oracle, else a model directory (None: the shipped one)."""
     if model == "oracle":
-        return OracleSuccessor(domain.relations)
+        return OracleSuccessor(domain.relations, domain)
     from neurosym.planner.latent import LatentSuccessor
 
     return LatentSuccessor.load(model, domain)

@@ -17,10 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.choices import Choice, ChoiceGenerator
+from neurosym.planner.containers import may_contain
 from neurosym.planner.proposals import place_proposals, push_proposals, refit
 from neurosym.planner.scoring import score_prediction
 from neurosym.planner.successor import Prediction, Successor
@@ -39,7 +41,6 @@ class SearchConfig:
     threshold: float = 0.5
     refine: int = 0
     uniform_fraction: float = 0.25
-    dedup_resolution: float = 0.01
     chunk: int = 256
     step_cost: float = 1.0
     cem_samples: int = 200
@@ -47,6 +48,32 @@ class SearchConfig:
     cem_elite: float = 0.1
     shooting_sequences: int = 1000
     focus: bool = True
+
+    def __post_init__(self) -> None:
+        """Settings come from the command line: reject what no search can run with."""
+        for name in ("max_nodes", "max_depth", "refine"):
+            _check_int(self, name, 0)
+        for name in ("samples", "chunk", "cem_samples", "cem_iterations", "shooting_sequences"):
+            _check_int(self, name, 1)
+        if not self.time_limit >= 0:  # also rejects NaN
+            raise NeurosymError(
+                f"search setting time_limit must be >= 0 seconds, got {self.time_limit!r}."
+            )
+        if not 0 < self.threshold <= 1:
+            raise NeurosymError(
+                f"search setting threshold must be in (0, 1], got {self.threshold!r}."
+            )
+        for name in ("uniform_fraction", "cem_elite"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise NeurosymError(
+                    f"search setting {name} must be in [0, 1], got {getattr(self, name)!r}."
+                )
+
+
+def _check_int(config: SearchConfig, name: str, low: int) -> None:
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+        raise NeurosymError(f"search setting {name} must be an integer >= {low}, got {value!r}.")
 
 
 @dataclass
@@ -84,25 +111,19 @@ class Clock:
         )
 
 
-def may_contain(scene: Scene, domain: Domain) -> np.ndarray:
-    """(S,) false for segments whose declared type is known not to be a container."""
-    if scene.types is None or "container" not in domain.types:
-        return np.ones(scene.num_segments, bool)
-    return np.array(
-        [not t or domain.is_subtype(t, "container") or t not in domain.types for t in scene.types]
-    )
-
-
 def goal_references(goal: Goal, target: int) -> list[int]:
     """Segments named together with ``target`` in a goal literal (push aims at them)."""
     refs = {a for lit in goal.literals if target in lit.args for a in lit.args if a != target}
     return sorted(refs)
 
 
-class BestFirstSearch:
-    """See the module docstring; one instance plans one goal on one scene."""
+class Planner:
+    """What every planner holds: the problem, its budget, a seeded generator and a tree.
 
-    name = "best-first"
+    One instance plans one goal on one scene; ``run()`` returns the result.
+    """
+
+    name = "planner"
 
     def __init__(
         self,
@@ -121,6 +142,25 @@ class BestFirstSearch:
             tuple(lit.text for lit in goal.literals),
             {name: skill.param_names for name, skill in domain.skills.items()},
         )
+
+    def run(self) -> SearchResult:
+        raise NotImplementedError
+
+
+class BestFirstSearch(Planner):
+    """See the module docstring."""
+
+    name = "best-first"
+
+    def __init__(
+        self,
+        successor: Successor,
+        scene: Scene,
+        goal: Goal,
+        domain: Domain,
+        config: SearchConfig,
+    ) -> None:
+        super().__init__(successor, scene, goal, domain, config)
         self.seen: set[bytes] = set()
         self.scene_movable = np.zeros(scene.num_segments)
         self.may_contain = may_contain(scene, domain)

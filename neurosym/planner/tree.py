@@ -134,6 +134,20 @@ def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
         ) from None
     if any(n.id != i for i, n in enumerate(tree.nodes)):
         raise NeurosymError(f"{path}: node ids must be 0, 1, 2, ... in order.")
+    for n in tree.nodes:
+        p = n.parent
+        if p is not None and (type(p) is not int or not 0 <= p < n.id):
+            raise NeurosymError(
+                f"{path}: node {n.id} has parent {p!r}; expected null or an earlier node's id."
+            )
+        if n.literals.shape != (len(tree.literal_texts),):
+            raise NeurosymError(
+                f"{path}: node {n.id} has {n.literals.size} literal probabilities; expected "
+                f"{len(tree.literal_texts)}, one per goal literal."
+            )
+    bad = [i for i in tree.plan if type(i) is not int or not 0 <= i < len(tree.nodes)]
+    if bad:
+        raise NeurosymError(f"{path}: 'plan' lists {bad[0]!r}, which is not a node id.")
     return tree
 
 

@@ -6,15 +6,17 @@ the partial view as a :class:`neurosym.scene.Scene` (with a ``sim`` key that
 rebuilds the world) and computes ground-truth :class:`Labels`; ``pick_place``
 and ``push`` execute DESIGN.md's skills and report what they achieved.
 
-Modules: ``world`` (client, bodies, exact boxes, settling), ``furniture``
-(environment families), ``objects`` (object library and splits), ``camera``
-(rendering, deprojection), ``state`` (the ``sim`` record), ``placement``
-(free spots), ``labels``, ``skills``, ``proposals`` (random and occluding
-skill proposals), ``scenes`` (episodes and scenes).
+Modules: ``engine`` (the quiet pybullet import), ``world`` (client, bodies,
+exact boxes, settling), ``furniture`` (environment families), ``objects``
+(object library and splits), ``camera`` (rendering, deprojection), ``state``
+(the ``sim`` record), ``placement`` (free spots), ``labels``, ``skills``,
+``proposals`` (random and occluding skill proposals), ``scenes`` (episodes and
+scenes).
 """
 
 from __future__ import annotations
 
+from neurosym.sim import engine  # noqa: F401  (first: imports pybullet without its banner)
 from neurosym.sim.camera import CameraSpec, Observation, render
 from neurosym.sim.labels import MIN_VISIBLE_POINTS, Labels, compute_labels, newly_hidden
 from neurosym.sim.placement import Spot, free_spot

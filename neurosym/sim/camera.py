@@ -5,7 +5,9 @@ so that lower shelf layers, drawer interiors and objects behind others are
 partly or wholly hidden: the partial views the planner has to live with.
 Rendering uses the engine's CPU TinyRenderer (no display, about 20 ms at
 320x240); its depth buffer is deprojected through the inverse of the same
-view and projection matrices.
+view and projection matrices.  :func:`pinhole` states the same camera as a
+real one is calibrated (OpenCV intrinsics, camera-to-world extrinsics), and
+:func:`sensor_frame` hands a view over as a robot's RGB-D frame would come.
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pybullet as p
+
+from neurosym.sensors.cleaning import Cleaning, clean_segments
+from neurosym.sensors.rgbd import Intrinsics, RGBDFrame, SegmentName, backproject
+from neurosym.sim.noise import SensorNoise, corrupt
 
 if TYPE_CHECKING:
     from neurosym.sim.world import World
@@ -57,8 +63,9 @@ class CameraSpec:
 class Observation:
     """One rendered view: world points of segment bodies, their body ids and colours.
 
-    ``pixels`` counts every segment body's visible pixels, also those of
-    bodies too small to count as observed.
+    ``pixels`` counts every segment body's visible pixels (points kept after
+    cleaning, for a noisy render), also those of bodies too small to count as
+    observed.
     """
 
     points: np.ndarray  # float32 (N, 3)
@@ -118,25 +125,120 @@ def deproject(depth: np.ndarray, camera: CameraSpec, mask: np.ndarray | None = N
     return pts if mask is not None else pts.reshape(h, w, 3)
 
 
-def render(world: World, camera: CameraSpec | None = None) -> Observation:
-    """Render the world's camera and keep the points that fall on segment bodies."""
-    cam = camera or world.camera
+def pinhole(camera: CameraSpec) -> tuple[Intrinsics, np.ndarray]:
+    """The camera as a real one is calibrated: OpenCV intrinsics and a camera-to-world matrix.
+
+    Read off the projection and view matrices, with TinyRenderer's pixel
+    convention (see :func:`deproject`) folded into the principal point, so
+    that :func:`neurosym.sensors.rgbd.backproject` of :func:`metric_depth`
+    gives the points :func:`deproject` does.
+    """
+    w, h = camera.width, camera.height
+    proj = np.asarray(camera.projection_matrix()).reshape(4, 4, order="F")
+    view = np.asarray(camera.view_matrix()).reshape(4, 4, order="F")
+    intrinsics = Intrinsics(
+        fx=float(proj[0, 0] * w / 2),
+        fy=float(proj[1, 1] * h / 2),
+        cx=float((1.0 - proj[0, 2]) * w / 2),
+        cy=float((1.0 + proj[1, 2]) * h / 2 - 1.0),
+        width=w,
+        height=h,
+    )
+    # OpenGL's camera looks along -z with y up; OpenCV's along +z with y down.
+    camera_to_world = np.linalg.inv(view) @ np.diag([1.0, -1.0, -1.0, 1.0])
+    return intrinsics, camera_to_world
+
+
+def metric_depth(buffer: np.ndarray, camera: CameraSpec) -> np.ndarray:
+    """Metres along the optical axis from an OpenGL depth buffer; 0 where nothing was drawn."""
+    near, far = camera.near, camera.far
+    z = far * near / (far - (far - near) * np.asarray(buffer, np.float64))
+    z[buffer >= 1.0] = 0.0
+    return z
+
+
+def render_images(world: World, camera: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The raw images: depth buffer (H, W) in [0, 1], engine body ids (H, W), RGBA (H, W, 4)."""
     _, _, rgba, depth, seg = world.bc.getCameraImage(
-        cam.width,
-        cam.height,
-        cam.view_matrix(),
-        cam.projection_matrix(),
+        camera.width,
+        camera.height,
+        camera.view_matrix(),
+        camera.projection_matrix(),
         renderer=p.ER_TINY_RENDERER,
     )
-    seg = np.asarray(seg, np.int64).reshape(cam.height, cam.width)
+    shape = (camera.height, camera.width)
+    return (
+        np.asarray(depth, np.float64).reshape(shape),
+        np.asarray(seg, np.int64).reshape(shape),
+        np.asarray(rgba, np.uint8).reshape(*shape, 4),
+    )
+
+
+def _segment_pixels(world: World, seg: np.ndarray) -> np.ndarray:
+    """(H, W) bool: the pixel shows a segment body (not the background or a helper body)."""
     ids = sorted(world.segment_ids())
     is_segment = np.zeros(max(int(seg.max()), ids[-1]) + 2, bool)
     is_segment[ids] = True
-    keep = is_segment[seg]  # background (-1) lands on the last, False entry
-    depth = np.asarray(depth, np.float64).reshape(cam.height, cam.width)
-    rgba = np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)
-    pts = deproject(depth, cam, keep).astype(np.float32)
-    body = seg[keep].astype(np.int32)
+    return is_segment[seg]  # background (-1) lands on the last, False entry
+
+
+def _observation(
+    body: np.ndarray, points: np.ndarray, rgb: np.ndarray, camera: CameraSpec
+) -> Observation:
     ids, counts = np.unique(body, return_counts=True)
     pixels = {int(i): int(c) for i, c in zip(ids, counts, strict=True)}
-    return Observation(pts, body, rgba[keep][:, :3].copy(), pixels, cam)
+    return Observation(points, body, rgb, pixels, camera)
+
+
+def render(
+    world: World,
+    camera: CameraSpec | None = None,
+    noise: SensorNoise | None = None,
+    rng: np.random.Generator | None = None,
+) -> Observation:
+    """Render the world's camera and keep the points that fall on segment bodies.
+
+    With ``noise`` (which needs ``rng``) the depth and segmentation are
+    corrupted as a real sensor's would be (:mod:`neurosym.sim.noise`),
+    back-projected through :func:`pinhole` and cleaned per segment exactly
+    as ``neurosym scene from-rgbd`` cleans a robot's frame; ``pixels`` then
+    counts the points that survive cleaning, and too-small segments are left
+    to :func:`neurosym.sim.scenes.scene_from_world`'s MIN_VISIBLE_POINTS rule.
+    """
+    cam = camera or world.camera
+    depth, seg, rgba = render_images(world, cam)
+    keep = _segment_pixels(world, seg)
+    if noise is not None:
+        if rng is None:
+            raise ValueError("a noisy render needs rng, the generator the noise is drawn from")
+        z, label = corrupt(metric_depth(depth, cam), np.where(keep, seg, -1), noise, rng)
+        valid = (label >= 0) & (z > 0)
+        intrinsics, camera_to_world = pinhole(cam)
+        points = backproject(z, intrinsics, camera_to_world, valid)
+        cleaned = clean_segments(points, label[valid], rgba[valid][:, :3], Cleaning(min_points=0))
+        return _observation(cleaned.label.astype(np.int32), cleaned.points, cleaned.rgb, cam)
+    pts = deproject(depth, cam, keep).astype(np.float32)
+    return _observation(seg[keep].astype(np.int32), pts, rgba[keep][:, :3].copy(), cam)
+
+
+def sensor_frame(
+    world: World, camera: CameraSpec | None = None
+) -> tuple[RGBDFrame, tuple[SegmentName, ...]]:
+    """The view as a robot's camera and segmenter hand it over, with its names file.
+
+    Mask id ``i + 1`` is the world's segment ``i`` (0 is background), each
+    named and kinded as in the simulator's scene, so ``from-rgbd`` of the
+    frame gives back that scene's segments in its order.
+    """
+    cam = camera or world.camera
+    depth, seg, rgba = render_images(world, cam)
+    index = np.zeros(max(int(seg.max()), *world.segment_ids()) + 2, np.int64)
+    for i, body in enumerate(world.bodies):
+        index[body.id] = i + 1
+    mask = np.where(_segment_pixels(world, seg), index[seg], 0)
+    intrinsics, camera_to_world = pinhole(cam)
+    frame = RGBDFrame(
+        metric_depth(depth, cam), mask, intrinsics, camera_to_world, rgba[:, :, :3].copy()
+    )
+    names = tuple(SegmentName(i + 1, b.name, b.kind) for i, b in enumerate(world.bodies))
+    return frame, names

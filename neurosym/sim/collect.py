@@ -29,9 +29,10 @@ import numpy as np
 from neurosym.atomic import write_text
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, default_domain
-from neurosym.relations import RELATIONS
+from neurosym.relations import RELATIONS, support_under
 from neurosym.scene import atomic_savez, sample_points
 from neurosym.sim.labels import Labels, newly_hidden
+from neurosym.sim.noise import SensorNoise
 from neurosym.sim.proposals import Proposal, occluding_place, occluding_push, random_skill
 from neurosym.sim.scenes import generate_world, observe
 from neurosym.sim.world import World
@@ -40,12 +41,19 @@ FAMILIES = ("shelf", "table", "drawer")
 MANIFEST_FORMAT = "neurosym-transitions/1"
 #: Segments an episode is padded to (furniture parts plus objects never exceed it).
 MAX_SEGMENTS = 12
-#: A pick-and-place target counts as resting on a part whose top is this close below it.
-SUPPORT_SNAP = 0.03
 
 
 @dataclass(frozen=True)
 class CollectSettings:
+    """What to collect, and how.
+
+    ``noise`` renders every observation through the realistic sensor
+    (``neurosym.sim.noise.SensorNoise()``, drawn from a generator of its own,
+    so a noisy and a clean collection with one seed run the same skills).  It
+    is off here so that library callers keep the exact views they always had;
+    the ``neurosym collect`` command turns it on unless given ``--no-noise``.
+    """
+
     envs: tuple[str, ...] = FAMILIES
     episodes: int = 100
     steps: int = 3
@@ -57,23 +65,11 @@ class CollectSettings:
     uniform_rate: float = 0.15
     push_rate: float = 0.45
     objects: tuple[int, int] = (2, 6)
+    noise: bool = False
 
     @property
     def shards(self) -> int:
         return math.ceil(self.episodes / self.episodes_per_shard)
-
-
-def support_under(labels: Labels, target: int, x: float, y: float, z: float) -> int:
-    """The segment a bottom-centre at (x, y, z) would rest on or in, -1 for none (the floor)."""
-    lo, hi = labels.boxes.lo, labels.boxes.hi
-    best, best_top = -1, -np.inf
-    for s in range(len(lo)):
-        if s == target or not (lo[s, 0] <= x <= hi[s, 0] and lo[s, 1] <= y <= hi[s, 1]):
-            continue
-        top = hi[s, 2] if hi[s, 2] <= z + SUPPORT_SNAP else lo[s, 2]
-        if top <= z + SUPPORT_SNAP and top > best_top:
-            best, best_top = s, top
-    return best
 
 
 def _uniform_proposal(
@@ -159,8 +155,10 @@ def collect_episode(
         "names": np.full(smax, "", dtype="<U32"),
     }
     split = "heldout" if heldout else "train"
+    noise = SensorNoise() if settings.noise else None
+    noise_rng = np.random.default_rng([seed, 2])
     with _world_with_objects(env, seed, split, count) as world:
-        scene, labels = observe(world)
+        scene, labels = observe(world, noise, noise_rng)
         s = scene.num_segments
         if s > smax:
             raise NeurosymError(f"episode seed {seed}: {s} segments exceed MAX_SEGMENTS={smax}")
@@ -182,11 +180,11 @@ def collect_episode(
                 support = (
                     scene.names.index(proposal.support)
                     if proposal.support
-                    else support_under(labels, target, *proposal.params)
+                    else support_under(labels.boxes.lo, labels.boxes.hi, target, *proposal.params)
                 )
                 out["support"][t] = support
             result = proposal.execute(world)
-            after_scene, after = observe(world)
+            after_scene, after = observe(world, noise, noise_rng)
             out["skill"][t] = skills.index(proposal.skill)
             out["target"][t] = target
             out["params"][t, : len(params)] = params
@@ -269,7 +267,10 @@ def _resume(out: Path, settings: CollectSettings) -> list[str]:
     except (OSError, json.JSONDecodeError) as exc:
         raise NeurosymError(f"{path}: cannot read the existing manifest ({exc}).") from None
     mine = _manifest(settings, default_domain(), [])["settings"]
-    if old.get("settings") != mine:
+    theirs = old.get("settings")
+    if isinstance(theirs, dict):
+        theirs = {"noise": False, **theirs}  # written before the field existed: clean views
+    if theirs != mine:
         raise NeurosymError(
             f"{out}: holds a dataset collected with other settings ({old.get('settings')}); "
             "use another --out folder or the same settings to resume."

@@ -11,16 +11,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from neurosym.errors import NeurosymError
 from neurosym.grounding import literal_probabilities
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
-from neurosym.plan import Plan
+from neurosym.plan import Plan, PlanStep
 from neurosym.relations import RELATIONS
 from neurosym.scene import Scene
+from neurosym.sim.errors import SkillError
 from neurosym.sim.labels import Labels
 from neurosym.sim.proposals import Proposal
 from neurosym.sim.scenes import observe, world_from_scene
 from neurosym.sim.skills import SkillResult
+
+#: The skills the simulator executes and their parameters, in call order.
+SIM_SKILLS = {"pick_place": ("x", "y", "z"), "push": ("dx", "dy")}
 
 
 @dataclass(frozen=True)
@@ -43,14 +48,49 @@ class Execution:
         return gained, lost
 
 
+def step_proposal(step: PlanStep, k: int = 1) -> Proposal:
+    """The simulator call for plan step ``k`` (1-based, for messages), parameters taken by name.
+
+    A step's ``params`` dict may list its keys in any order; a skill the simulator
+    lacks or other parameter names are a NeurosymError naming the step.
+    """
+    names = SIM_SKILLS.get(step.skill)
+    if names is None:
+        raise NeurosymError(
+            f"step {k}: the simulator cannot execute skill {step.skill!r}; "
+            f"it knows {', '.join(SIM_SKILLS)}."
+        )
+    if set(step.params) != set(names):
+        raise NeurosymError(
+            f"step {k}: {step.skill} needs params {{{', '.join(names)}}}, "
+            f"got {{{', '.join(step.params)}}}."
+        )
+    return Proposal(step.skill, step.object, tuple(step.params[n] for n in names), step.support)
+
+
 def execute_plan(scene: Scene, plan: Plan, stop_on_failure: bool = True) -> Execution:
     """Rebuild the scene's world, run the plan's steps, observe the result."""
+    proposals = [step_proposal(step, k) for k, step in enumerate(plan.steps, 1)]
     with world_from_scene(scene) as world:
+        for k, proposal in enumerate(proposals, 1):  # unknown names fail before anything runs
+            try:
+                if proposal.support is not None:
+                    world.body(proposal.support)
+                body = world.body(proposal.object)
+            except SkillError as exc:
+                raise NeurosymError(f"step {k}: {exc}") from None
+            if body.kind != "object":
+                raise NeurosymError(
+                    f"step {k}: {body.name!r} is part of the environment ({body.type}); "
+                    "skills move objects only."
+                )
         _, before = observe(world)
         results = []
-        for step in plan.steps:
-            proposal = Proposal(step.skill, step.object, tuple(step.params.values()), step.support)
-            result = proposal.execute(world)
+        for k, proposal in enumerate(proposals, 1):
+            try:
+                result = proposal.execute(world)
+            except SkillError as exc:
+                raise NeurosymError(f"step {k}: {exc}") from None
             results.append(result)
             if not result.ok and stop_on_failure:
                 break

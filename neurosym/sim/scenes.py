@@ -16,6 +16,7 @@ from neurosym.sim.camera import Observation, render, sample_camera
 from neurosym.sim.errors import SimStateError
 from neurosym.sim.furniture import sample_furniture
 from neurosym.sim.labels import MIN_VISIBLE_POINTS, Labels, compute_labels
+from neurosym.sim.noise import SensorNoise
 from neurosym.sim.objects import sample_object
 from neurosym.sim.placement import place_new_object
 from neurosym.sim.world import World
@@ -80,9 +81,16 @@ def scene_from_world(world: World, observation: Observation | None = None) -> Sc
     )
 
 
-def observe(world: World) -> tuple[Scene, Labels]:
-    """One render, turned into both the scene and the labels of the world now."""
-    obs = render(world)
+def observe(
+    world: World, noise: SensorNoise | None = None, rng: np.random.Generator | None = None
+) -> tuple[Scene, Labels]:
+    """One render, turned into both the scene and the labels of the world now.
+
+    With ``noise`` (and its generator ``rng``) the view is a realistic
+    sensor's (:func:`neurosym.sim.camera.render`); the labels' relations
+    still come from full geometry, their visibility from the noisy view.
+    """
+    obs = render(world, noise=noise, rng=rng)
     return scene_from_world(world, obs), compute_labels(world, obs)
 
 

@@ -1,0 +1,23 @@
+"""Which segments can hold an object inside their box.
+
+A segment's box is the whole body (DESIGN.md): a table's spans its legs, so
+"inside the table's box" is the floor between the legs.  Where the scene
+names segment types, only containers (and segments of unknown type) may take
+an object in; planners aim placements and the oracle settles objects by it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from neurosym.lang.domain import Domain
+from neurosym.scene import Scene
+
+
+def may_contain(scene: Scene, domain: Domain) -> np.ndarray:
+    """(S,) false for segments whose declared type is known not to be a container."""
+    if scene.types is None or "container" not in domain.types:
+        return np.ones(scene.num_segments, bool)
+    return np.array(
+        [not t or domain.is_subtype(t, "container") or t not in domain.types for t in scene.types]
+    )

@@ -1,0 +1,146 @@
+"""Per-segment point-cloud files (PLY, PCD), to scenes and back.
+
+Segmentation pipelines built on PCL or open3d often end in one cloud file per
+segment rather than an instance mask; ``neurosym scene from-ply`` reads such
+a folder (the file stem is the segment name) and ``neurosym scene export
+--ply`` writes one, so that a scene can be inspected in MeshLab or
+CloudCompare.  Points are taken as given, in DESIGN.md's world frame: such
+files are usually already cleaned and transformed by the pipeline that made
+them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from neurosym.atomic import atomic_output, write_text
+from neurosym.errors import SensorError
+from neurosym.scene import KINDS, MAX_SCENE_BYTES, NAME_PATTERN, Scene, validate
+from neurosym.sensors.rgbd import MAX_TEXT_BYTES
+
+CLOUD_SUFFIXES = (".ply", ".pcd")
+KINDS_FILE = "kinds.json"
+
+
+def _read_cloud(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """A file's points (float64 (N, 3)) and its 8-bit colours where it has them.
+
+    NaN and infinite points, which organised PCD files use for pixels without
+    depth, are removed.
+    """
+    import open3d as o3d
+
+    size = path.stat().st_size
+    if size > MAX_SCENE_BYTES:
+        raise SensorError(f"{path}: file is {size} bytes, over the {MAX_SCENE_BYTES}-byte cap.")
+    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        cloud = o3d.io.read_point_cloud(
+            str(path), remove_nan_points=True, remove_infinite_points=True
+        )
+    points = np.asarray(cloud.points)
+    if not len(points):
+        raise SensorError(
+            f"{path}: holds no points (an empty cloud, or not a readable "
+            f"{path.suffix[1:].upper()} file); every segment file needs at least one point."
+        )
+    if not cloud.has_colors():
+        return points, None
+    return points, np.clip(np.rint(np.asarray(cloud.colors) * 255.0), 0, 255).astype(np.uint8)
+
+
+def _read_kinds(path: Path, names: list[str]) -> tuple[str, ...]:
+    """``kinds.json`` ({name: kind}) for exactly the folder's segments."""
+    size = path.stat().st_size
+    if size > MAX_TEXT_BYTES:
+        raise SensorError(f"{path}: file is {size} bytes, over the {MAX_TEXT_BYTES}-byte cap.")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SensorError(f"{path}: not valid JSON ({exc}).") from None
+    if not isinstance(data, dict):
+        raise SensorError(f'{path}: expected an object {{"name": "object" | "environment"}}.')
+    extra = sorted(set(data) - set(names))
+    missing = [n for n in names if n not in data]
+    if extra:
+        raise SensorError(f"{path}: names {extra} have no cloud file in {path.parent}.")
+    if missing:
+        raise SensorError(f"{path}: gives no kind for {missing}; give one for every segment.")
+    for name, kind in data.items():
+        if kind not in KINDS:
+            raise SensorError(f"{path}: {name!r} has kind {kind!r}; expected one of {KINDS}.")
+    return tuple(data[n] for n in names)
+
+
+def scene_from_ply(folder: str | os.PathLike) -> Scene:
+    """A scene from one ``.ply`` or ``.pcd`` per segment, in file-name order.
+
+    Colours are kept when every file has them.  ``kinds.json`` in the folder,
+    if there, gives the scene its ``kind`` key.
+    """
+    root = Path(folder)
+    if not root.is_dir():
+        raise SensorError(f"{root}: not a folder of per-segment .ply / .pcd files.")
+    files = sorted(f for f in root.iterdir() if f.suffix.lower() in CLOUD_SUFFIXES)
+    if not files:
+        raise SensorError(f"{root}: holds no .ply or .pcd file (one per segment, named after it).")
+    seen: dict[str, Path] = {}
+    for f in files:
+        if not NAME_PATTERN.match(f.stem):
+            raise SensorError(
+                f"{f}: the file name is the segment name, and {f.stem!r} does not match "
+                "[A-Za-z_][A-Za-z0-9_]*; rename the file."
+            )
+        if f.stem in seen:
+            raise SensorError(f"{f}: segment {f.stem!r} also has the file {seen[f.stem].name}.")
+        seen[f.stem] = f
+    clouds = [_read_cloud(f) for f in files]
+    names = [f.stem for f in files]
+    data = {
+        "points": np.concatenate([pts for pts, _ in clouds]).astype(np.float32),
+        "segment": np.concatenate(
+            [np.full(len(pts), i, np.int32) for i, (pts, _) in enumerate(clouds)]
+        ),
+        "names": np.array(names, dtype=np.str_),
+    }
+    if all(rgb is not None for _, rgb in clouds):
+        data["rgb"] = np.concatenate([rgb for _, rgb in clouds])
+    if (root / KINDS_FILE).exists():
+        data["kind"] = np.array(_read_kinds(root / KINDS_FILE, names), dtype=np.str_)
+    return validate(data, str(root))
+
+
+def export_ply(scene: Scene, folder: str | os.PathLike) -> tuple[list[Path], list[str]]:
+    """One binary PLY per observed segment (colours if the scene has them), plus kinds.json.
+
+    Returns the files written and the names of segments without points,
+    which have nothing to write (a PLY needs points) and are left out.
+    """
+    import open3d as o3d
+
+    root = Path(folder)
+    root.mkdir(parents=True, exist_ok=True)
+    written, skipped = [], []
+    for i, name in enumerate(scene.names):
+        own = scene.segment == i
+        if not own.any():
+            skipped.append(name)
+            continue
+        cloud = o3d.geometry.PointCloud(
+            o3d.utility.Vector3dVector(scene.points[own].astype(np.float64))
+        )
+        if scene.rgb is not None:
+            cloud.colors = o3d.utility.Vector3dVector(scene.rgb[own].astype(np.float64) / 255.0)
+        target = root / f"{name}.ply"
+        with atomic_output(target, suffix=".ply") as tmp:
+            if not o3d.io.write_point_cloud(str(tmp), cloud, write_ascii=False):
+                raise SensorError(f"{target}: open3d could not write the cloud.")
+        written.append(target)
+    if scene.kind is not None:
+        kinds = {n: k for n, k in zip(scene.names, scene.kind, strict=True) if n not in skipped}
+        write_text(root / KINDS_FILE, json.dumps(kinds, indent=1) + "\n")
+        written.append(root / KINDS_FILE)
+    return written, skipped

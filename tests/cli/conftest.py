@@ -1,0 +1,8 @@
+"""The CLI tests build their scenes with the planner tests' ``plankit``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "planner"))

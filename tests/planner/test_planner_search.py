@@ -1,0 +1,219 @@
+"""Best-first search on the geometric oracle: known plans, goal checks, determinism, pruning."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from plankit import (
+    CLEAR_FIRST,
+    IMPOSSIBLE,
+    ONE_STEP,
+    THREE_STEP,
+    flat_scene,
+    goal,
+    goal_holds,
+    on_matrix,
+    replay,
+    solve,
+    stacked_scene,
+)
+
+from neurosym.grounding import literal_probabilities
+from neurosym.lang.domain import default_domain
+from neurosym.planner.search import SearchConfig
+
+THRESHOLD = 0.5
+
+
+def moves(result) -> list[tuple[str, str]]:
+    """(skill, object name) per plan step."""
+    names = result.tree.names
+    return [(n.action.skill, names[n.action.target]) for n in result.plan]
+
+
+@pytest.mark.parametrize(
+    "scene, text, steps, first_mover",
+    [
+        (flat_scene, ONE_STEP, 1, "red_box"),
+        (stacked_scene, CLEAR_FIRST, 2, "blue_box"),
+        (stacked_scene, THREE_STEP, 3, "blue_box"),
+    ],
+    ids=["1-step", "2-step-clear-first", "3-step"],
+)
+def test_finds_the_known_plan(scene, text, steps, first_mover):
+    s = scene()
+    result, _ = solve(s, text)
+    assert result.found
+    assert len(result.plan) == steps
+    # The first step frees (or, for one step, moves) the right object, and red_box
+    # moves only once nothing rests on it.
+    assert moves(result)[0][1] == first_mover
+    assert ("pick_place", "red_box") in moves(result)
+    # Predicted literals at the end reach the threshold ...
+    assert np.all(result.plan[-1].literals >= THRESHOLD)
+    assert result.plan[-1].goal and result.tree.plan[-1] == result.plan[-1].id
+    # ... and replaying the actions with a fresh oracle confirms the goal, every step valid.
+    final, valid = replay(s, result.plan)
+    assert all(valid)
+    assert goal_holds(s, text, final)
+
+
+def test_three_step_plan_has_blue_back_on_red():
+    result, _ = solve(stacked_scene(), THREE_STEP)
+    assert [m[1] for m in moves(result)] == ["blue_box", "red_box", "blue_box"]
+    last = result.plan[-1]
+    assert result.tree.names[last.action.target] == "blue_box"
+
+
+def test_predicted_literals_match_the_replayed_states():
+    """Each step's per-literal probabilities are the oracle's for that state."""
+    s = stacked_scene()
+    result, _ = solve(s, THREE_STEP)
+    g = goal(THREE_STEP, s)
+    for k in range(1, len(result.plan) + 1):
+        state, _ = replay(s, result.plan[:k])
+        probs = np.asarray(
+            literal_probabilities(g, default_domain(), state.relations, state.movable)
+        )[0]
+        np.testing.assert_allclose(result.plan[k - 1].literals, probs)
+
+
+def test_goal_already_true_gives_an_empty_plan():
+    s = stacked_scene()
+    result, _ = solve(s, "on(blue_box, red_box)")
+    assert result.found
+    assert result.plan == []
+    assert result.stats["expanded"] == 0
+    assert result.tree.plan == [0] and result.tree.nodes[0].goal
+
+
+def test_or_goal_picks_the_satisfiable_disjunct():
+    s = stacked_scene()
+    text = f"({IMPOSSIBLE}) or on(green_box, tray)"
+    g = goal(text, s)
+    assert len(g.disjuncts) == 2
+    result, _ = solve(s, text)
+    assert result.found
+    final, valid = replay(s, result.plan)
+    assert all(valid)
+    assert goal_holds(s, "on(green_box, tray)", final)
+    assert not goal_holds(s, IMPOSSIBLE, final)
+
+
+def test_or_goal_whose_cheap_disjunct_needs_clearing():
+    """Either disjunct may be chosen; the plan must satisfy one of them after replay."""
+    s = stacked_scene()
+    text = "on(red_box, tray) or (on(green_box, red_box) and on(red_box, blue_box))"
+    result, _ = solve(s, text)
+    assert result.found
+    final, valid = replay(s, result.plan)
+    assert all(valid)
+    assert goal_holds(s, text, final)
+    # The per-literal probabilities of the last node satisfy some whole disjunct.
+    cols = goal(text, s).disjunct_indices
+    assert any(np.all(result.plan[-1].literals[list(d)] >= THRESHOLD) for d in cols)
+
+
+def test_same_seed_same_plan_and_tree():
+    s = stacked_scene()
+    first, _ = solve(s, THREE_STEP, seed=3)
+    second, _ = solve(stacked_scene(), THREE_STEP, seed=3)
+    assert [n.action for n in first.plan] == [n.action for n in second.plan]
+    assert json.dumps(first.tree.to_json()) == json.dumps(second.tree.to_json())
+
+
+def test_another_seed_may_give_another_tree():
+    s = stacked_scene()
+    trees = {json.dumps(solve(s, THREE_STEP, seed=seed)[0].tree.to_json()) for seed in range(4)}
+    assert len(trees) > 1
+
+
+def test_seed_is_the_only_source_of_randomness():
+    """A global numpy seed does not leak in: the config's seed alone fixes the tree."""
+    s = flat_scene()
+    np.random.seed(1)
+    a, _ = solve(s, ONE_STEP, seed=5)
+    np.random.seed(2)
+    b, _ = solve(s, ONE_STEP, seed=5)
+    assert a.tree.to_json() == b.tree.to_json()
+
+
+def covered_objects(node, tree) -> set[int]:
+    """Movable segments with a movable segment on top of them, in ``node``'s state."""
+    pred, i = node.ref
+    on = on_matrix(pred.relations[i])
+    movable = pred.movable[i] >= 0.5
+    return {int(b) for b in np.flatnonzero((on & movable[:, None]).any(axis=0))}
+
+
+@pytest.mark.parametrize("focus", [True, False])
+@pytest.mark.parametrize("text", [CLEAR_FIRST, THREE_STEP, IMPOSSIBLE])
+def test_preconditions_prune_every_generated_node(text, focus):
+    """No pick_place or push of an object that has something on it, anywhere in the tree."""
+    s = stacked_scene()
+    result, _ = solve(s, text, max_nodes=6, focus=focus)
+    tree = result.tree
+    acted_on_after_clearing = False
+    for node in tree.nodes[1:]:
+        parent = tree.nodes[node.parent]
+        covered = covered_objects(parent, tree)
+        assert node.action.target not in covered, tree.describe(node)
+        acted_on_after_clearing |= tree.names[node.action.target] == "red_box"
+    # red_box is covered at the start: nothing from the root may move it ...
+    red = s.index("red_box")
+    assert red in covered_objects(tree.nodes[0], tree)
+    assert all(tree.nodes[c].action.target != red for c in tree.children(0))
+    if focus:
+        # ... but it is moved later, once blue_box is off it (the check is not vacuous).
+        assert acted_on_after_clearing
+    else:
+        # Without the focus on the goal's objects, green_box is acted on too.
+        assert any(tree.names[n.action.target] == "green_box" for n in tree.nodes[1:])
+
+
+def overlapping_objects(pred, i: int, slack: float = 0.002) -> list[tuple[int, int]]:
+    """Pairs of movable segments whose boxes interpenetrate by more than ``slack``."""
+    lo, hi = pred.lo[i], pred.hi[i]
+    movable = np.flatnonzero(pred.movable[i] >= 0.5)
+    return [
+        (int(a), int(b))
+        for a in movable
+        for b in movable
+        if a < b and np.all(np.minimum(hi[a], hi[b]) - np.maximum(lo[a], lo[b]) > slack)
+    ]
+
+
+def test_an_object_never_shares_space_with_another():
+    """green_box onto red_box while blue_box sits there: blue must go first.
+
+    (The oracle used to let an object drop *into* another object's box as if it
+    were a container, giving a one-step plan with green_box inside blue_box.)
+    """
+    s = stacked_scene()
+    result, _ = solve(s, "on(green_box, red_box)")
+    assert result.found
+    assert [m[1] for m in moves(result)] == ["blue_box", "green_box"]
+    for node in result.tree.nodes:
+        pred, i = node.ref
+        assert overlapping_objects(pred, i) == [], result.tree.describe(node)
+
+
+def test_every_generated_child_is_a_valid_oracle_state():
+    """Collisions (invalid successor states) never enter the tree."""
+    s = stacked_scene()
+    result, _ = solve(s, THREE_STEP)
+    for node in result.tree.nodes[1:]:
+        pred, i = node.ref
+        assert pred.valid[i]
+
+
+def test_depth_and_cost_follow_the_parent():
+    result, _ = solve(stacked_scene(), THREE_STEP)
+    cfg = SearchConfig()
+    for node in result.tree.nodes[1:]:
+        parent = result.tree.nodes[node.parent]
+        assert node.depth == parent.depth + 1
+        assert node.cost == pytest.approx(parent.cost + cfg.step_cost)
+        assert parent.expanded
