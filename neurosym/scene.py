@@ -217,11 +217,29 @@ def atomic_savez(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None
         np.savez_compressed(tmp, **arrays)
 
 
+def farthest_point_indices(points: np.ndarray, n: int, start: int = 0) -> np.ndarray:
+    """Indices of ``n`` points chosen by farthest-point sampling from ``start``.
+
+    The same greedy rule as open3d's ``farthest_point_down_sample`` (each pick
+    is the point farthest from those already picked), written out because
+    importing open3d costs about 1.7 s, several times a one-step plan's budget.
+    """
+    pts = np.asarray(points, np.float64)
+    nearest = np.full(len(pts), np.inf)
+    chosen = np.empty(n, np.int64)
+    current = start
+    for i in range(n):
+        chosen[i] = current
+        nearest = np.minimum(nearest, ((pts - pts[current]) ** 2).sum(axis=1))
+        current = int(np.argmax(nearest))
+    return chosen
+
+
 def sample_points(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     """Exactly ``n`` points spread over a segment.
 
-    Farthest-point sampling (open3d) keeps thin parts such as a shelf's edge;
-    with fewer than ``n`` points the set is padded by drawing with replacement.
+    Farthest-point sampling keeps thin parts such as a shelf's edge; with
+    fewer than ``n`` points the set is padded by drawing with replacement.
     """
     m = len(points)
     if m == 0:
@@ -231,15 +249,9 @@ def sample_points(points: np.ndarray, n: int, rng: np.random.Generator) -> np.nd
         return np.concatenate([points, points[extra]]).astype(np.float32)
     if m == n:
         return points.astype(np.float32)
-    import open3d as o3d
-
     start = int(rng.integers(0, m))
-    # open3d starts at index 0; rotating the array makes the start seed-dependent.
-    cloud = o3d.geometry.PointCloud(
-        o3d.utility.Vector3dVector(np.roll(points, -start, axis=0).astype(np.float64))
-    )
-    down = cloud.farthest_point_down_sample(n)
-    return np.asarray(down.points, dtype=np.float32)
+    # In input order, as open3d returns them: the datasets were sampled that way.
+    return points[np.sort(farthest_point_indices(points, n, start))].astype(np.float32)
 
 
 def centred(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -599,3 +599,17 @@ def test_sample_segments_single_point_segment():
     assert observed.tolist() == [True, True, True]
     np.testing.assert_allclose(cent[2], data["points"][-1], atol=1e-6)
     np.testing.assert_allclose(local[2], 0.0, atol=1e-6)  # five copies of one point, centred
+
+
+def test_farthest_point_sampling_matches_open3d():
+    import open3d as o3d
+
+    from neurosym.scene import farthest_point_indices
+
+    pts = np.random.default_rng(3).random((500, 3))
+    ours = pts[farthest_point_indices(pts, 40, start=0)]
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    theirs = np.asarray(cloud.farthest_point_down_sample(40).points)
+    # The same points are chosen; open3d lists them in input order.
+    assert np.allclose(pts[np.sort(farthest_point_indices(pts, 40, start=0))], theirs)
+    assert len(np.unique(ours, axis=0)) == 40

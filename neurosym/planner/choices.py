@@ -40,6 +40,9 @@ class ChoiceGenerator:
     def __init__(self, scene: Scene, domain: Domain, goal: Goal) -> None:
         self.scene, self.domain, self.goal = scene, domain, goal
         self._preconditions: dict[Choice, Expr | None] = {}
+        # A segment without points has no extent to aim at or to move: acting on it
+        # needs the object memory to put its remembered points back into the scene.
+        self.present = scene.observed
 
     def _role(self, skill: Skill, role: str):
         return next((a for a in skill.arguments if a.role == role), None)
@@ -51,7 +54,8 @@ class ChoiceGenerator:
         objects and what rests on or against them).
         """
         names = self.scene.names
-        targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5]
+        targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5 and self.present[i]]
+        supports = [s for s in range(len(names)) if self.present[s]]
         if focus is not None:
             targets = [i for i in targets if i in focus]
         out = []
@@ -60,9 +64,7 @@ class ChoiceGenerator:
             if self._role(skill, "support") is None:
                 out += [Choice(skill_name, t, -1) for t in targets]
             else:
-                out += [
-                    Choice(skill_name, t, s) for t in targets for s in range(len(names)) if s != t
-                ]
+                out += [Choice(skill_name, t, s) for t in targets for s in supports if s != t]
         return out
 
     def precondition(self, choice: Choice) -> Expr | None:

@@ -21,3 +21,12 @@ def may_contain(scene: Scene, domain: Domain) -> np.ndarray:
     return np.array(
         [not t or domain.is_subtype(t, "container") or t not in domain.types for t in scene.types]
     )
+
+
+def known_containers(scene: Scene, domain: Domain) -> np.ndarray:
+    """(S,) true for segments the scene declares to be containers (open at the top)."""
+    if scene.types is None or "container" not in domain.types:
+        return np.zeros(scene.num_segments, bool)
+    return np.array(
+        [bool(t) and t in domain.types and domain.is_subtype(t, "container") for t in scene.types]
+    )

@@ -35,10 +35,16 @@ def resolve_model_dir(model: str | os.PathLike | None) -> str:
     return str(path)
 
 
+#: Torch threads while planning.  A search's batches are a few hundred states, and
+#: torch's CPU threads spin-wait for each other: with a second job on a 2-core
+#: machine, 2 threads measured 10x slower than 1 (benchmarks/RESULTS.md).
+PLANNING_THREADS = 1
+
+
 class LatentSuccessor:
     name = "model"
 
-    def __init__(self, model, domain: Domain, threads: int | None = None) -> None:
+    def __init__(self, model, domain: Domain, threads: int | None = PLANNING_THREADS) -> None:
         self.model = model
         self.domain = domain
         self.stats = SuccessorStats()
@@ -49,7 +55,9 @@ class LatentSuccessor:
             torch.set_num_threads(threads)
 
     @classmethod
-    def load(cls, model: str | None, domain: Domain) -> LatentSuccessor:
+    def load(
+        cls, model: str | None, domain: Domain, threads: int | None = PLANNING_THREADS
+    ) -> LatentSuccessor:
         path = resolve_model_dir(model)
         net = load_model(path, expected_relations=domain.relations)
         unknown = sorted(set(domain.skills) - set(net.config.skills))
@@ -58,7 +66,7 @@ class LatentSuccessor:
                 f"{path}: the model has no dynamics for skill(s) {', '.join(unknown)} of domain "
                 f"{domain.name!r}; it knows {', '.join(sorted(net.config.skills))}."
             )
-        instance = cls(net, domain)
+        instance = cls(net, domain, threads)
         instance.name = f"model:{net.config.arch}"
         return instance
 

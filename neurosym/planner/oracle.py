@@ -15,7 +15,7 @@ import numpy as np
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.containers import may_contain
+from neurosym.planner.containers import known_containers, may_contain
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
 from neurosym.relations import Boxes, relation_tensor
 from neurosym.scene import Scene
@@ -36,11 +36,14 @@ def settle_height(
     y: float,
     z: float,
     hosts: np.ndarray | None = None,
+    open_tops: np.ndarray | None = None,
 ) -> float:
     """Height of the bottom of object ``o`` dropped at (x, y) from height ``z``.
 
     ``hosts`` (S,) marks the segments an object may be lowered into (containers:
     environment parts, never another object); None: every segment.
+    ``open_tops`` (S,) marks known containers: an object released over one, even
+    above its rim, falls in (a drawer's box top is its walls' rim, not a lid).
     """
     half = (hi[o, :2] - lo[o, :2]) / 2.0
     f_lo, f_hi = np.array([x, y]) - half, np.array([x, y]) + half
@@ -53,7 +56,8 @@ def settle_height(
         inside = (
             (hosts is None or hosts[s]) and np.all(f_lo >= lo[s, :2]) and np.all(f_hi <= hi[s, :2])
         )
-        if inside and lo[s, 2] <= z < hi[s, 2] - SNAP:
+        falls_in = open_tops is not None and open_tops[s] and z >= lo[s, 2]
+        if inside and (falls_in or lo[s, 2] <= z < hi[s, 2] - SNAP):
             rest = max(rest, lo[s, 2] + CONTAINER_FLOOR)
         elif hi[s, 2] <= z + SNAP:
             rest = max(rest, hi[s, 2])
@@ -91,6 +95,8 @@ class OracleSuccessor:
         self.relations = relations
         self.domain = domain
         self._hosts: np.ndarray | None = None
+        self._walls: np.ndarray | None = None
+        self._open: np.ndarray | None = None
         self.stats = SuccessorStats()
         self._movable: np.ndarray | None = None
 
@@ -111,12 +117,16 @@ class OracleSuccessor:
             )
         with Timer(self.stats, "encode_seconds"):
             self._movable = movable
-            containers = (
-                np.ones(len(movable), bool)
-                if self.domain is None
-                else may_contain(scene, self.domain)
-            )
-            self._hosts = ~movable & containers  # objects are never containers here
+            containers = np.ones(len(movable), bool)
+            self._open = np.zeros(len(movable), bool)
+            if self.domain is not None:
+                containers = may_contain(scene, self.domain)
+                self._open = known_containers(scene, self.domain)
+            # Objects are never containers here.  Any environment box may enclose an
+            # object without collision (a shelf's frame encloses its layers), but only
+            # possible containers take in an object lowered into them.
+            self._walls = ~movable
+            self._hosts = ~movable & containers
             b = scene.boxes()
             boxes = np.stack([b.lo, b.hi], axis=1)[None]
             return self._predict(boxes, np.ones(1, bool))
@@ -148,7 +158,6 @@ class OracleSuccessor:
             )
         lo[o] = [x - size[0] / 2, y - size[1] / 2, 0.0]
         hi[o] = [x + size[0] / 2, y + size[1] / 2, size[2]]
-        hosts = self._hosts
-        bottom = settle_height(lo, hi, o, x, y, z, hosts)
+        bottom = settle_height(lo, hi, o, x, y, z, self._hosts, self._open)
         lo[o, 2], hi[o, 2] = bottom, bottom + size[2]
-        return not collides(lo, hi, o, hosts)
+        return not collides(lo, hi, o, self._walls)
