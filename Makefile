@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-slow bench bench-planning lint clean
+.PHONY: setup demo test test-slow bench bench-planning model lint clean
 
 setup: $(STAMP)
 
@@ -22,6 +22,7 @@ $(STAMP): pyproject.toml
 
 demo: setup
 	$(BIN)/neurosym check examples/shelf/scene.npz examples/shelf/expect.g
+	$(BIN)/neurosym solve examples/shelf/scene.npz examples/shelf/goal.g --execute
 
 test: setup
 	$(BIN)/pytest -q
@@ -32,6 +33,23 @@ test-slow: setup
 bench: setup
 	$(BIN)/python benchmarks/skill_tracking.py
 	$(BIN)/python benchmarks/successor_throughput.py
+	$(BIN)/python benchmarks/memory_occlusion.py
+
+# The paper's Table I for every successor and planner on one fresh task set (under an hour
+# on 2 cores); e.g. make bench-planning BENCH_PLANNING_ARGS="--k 1,2,3 --n 4 --gnn runs/gnn".
+bench-planning: setup
+	$(BIN)/python benchmarks/planning.py $(BENCH_PLANNING_ARGS)
+
+# Reproduce the shipped default model from nothing: data collection, training, copy.
+MODEL_JSON := {"width": 96, "point_width": 64, "encoder_layers": 2}
+model: setup
+	$(BIN)/neurosym collect --env shelf,table,drawer --episodes 5000 --steps 4 \
+		--out data/default --workers 2 --seed 0 --no-noise
+	$(BIN)/neurosym train --data data/default --arch erdt --out runs/erdt --epochs 10 \
+		--patience 3 --threads 1 --model-json '$(MODEL_JSON)' --time-limit 2700
+	mkdir -p neurosym/models/default
+	cp runs/erdt/config.json runs/erdt/model.safetensors runs/erdt/metrics.json \
+		neurosym/models/default/
 
 lint: setup
 	$(BIN)/ruff check neurosym tests benchmarks

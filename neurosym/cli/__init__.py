@@ -8,6 +8,7 @@ with one readable paragraph (a traceback only with ``--debug``).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -15,7 +16,17 @@ from neurosym import __version__
 from neurosym.errors import NeurosymError
 
 #: Modules under neurosym.cli that contribute sub-commands, in help order.
-COMMAND_MODULES = ("check", "show", "solve", "scene_cmds", "simulate", "data", "learn")
+COMMAND_MODULES = (
+    "check",
+    "show",
+    "solve",
+    "scene_cmds",
+    "simulate",
+    "episode",
+    "data",
+    "learn",
+    "bench",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,7 +50,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args))
+        status = int(args.handler(args))
+        sys.stdout.flush()  # a closed pipe (`| head`) shows here, not at interpreter exit
+        return status
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a shell reports a reader that stopped early
     except NeurosymError as exc:
         if args.debug:
             raise

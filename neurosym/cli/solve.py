@@ -4,15 +4,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from neurosym.atomic import write_text
-from neurosym.lang.domain import default_domain, load_domain
+from neurosym.closed_loop import movability, require_seen
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain, default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
-from neurosym.plan import Plan, save_plan
+from neurosym.memory import (
+    ObjectMemory,
+    load_memory,
+    observed_only,
+    predicted_motion,
+    save_memory,
+)
+from neurosym.plan import Plan, load_plan, save_plan
 from neurosym.planner.export import goal_text, summary, to_dot, to_html, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
+from neurosym.planner.successor import Successor
 from neurosym.planner.tree import load_tree
 from neurosym.scene import Scene, load_scene
 
@@ -41,6 +52,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--refine", type=int, default=d.refine, help="cross-entropy iterations")
     p.add_argument("--threshold", type=float, default=d.threshold, help="literal holds at p >=")
     p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument(
+        "--memory",
+        help="object memory .npz (created if missing): objects out of view are planned with "
+        "where the memory predicts them; the memory is updated and saved",
+    )
+    p.add_argument(
+        "--executed",
+        help="PLAN.json[:STEPS]: the steps executed since the memory's last observation, whose "
+        "predicted motion moves the objects out of view (needs --memory)",
+    )
     p.add_argument("--execute", action="store_true", help="run the plan in the simulator")
     p.add_argument("--verbose", action="store_true", help="print planning statistics")
     p.set_defaults(handler=run_solve)
@@ -70,14 +91,37 @@ def format_plan(plan: Plan) -> str:
     return "\n".join(lines)
 
 
+def remember(
+    args: argparse.Namespace, scene: Scene, successor: Successor, domain: Domain
+) -> tuple[ObjectMemory, Scene]:
+    """Take the observation into the memory file's memory; the scene to plan on.
+
+    The executed steps are rolled out by the successor on what the memory
+    believed before them; a repeated command does not apply them twice.
+    """
+    memory = load_memory(args.memory) if os.path.exists(args.memory) else ObjectMemory()
+    executed = load_plan(args.executed, domain).steps if args.executed else ()
+    if memory.already_took_in(executed, scene):
+        print(f"{args.memory}: already holds this observation; not applied again", file=sys.stderr)
+    else:
+        motion = predicted_motion(successor, memory.belief(), executed, domain)
+        memory.update(executed, motion, scene)
+    augmented = memory.augment(scene)
+    movable = movability(augmented, successor)
+    require_seen(load_goal(args.goal, augmented, domain, movable=movable), memory)
+    return memory, observed_only(augmented)
+
+
 def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
     scene = load_scene(args.scene)
     domain = load_domain(args.domain) if args.domain else default_domain()
     successor = make_successor(args.model, domain)
-    movable = scene.movable()
-    if movable is None:
-        movable = successor.initial(scene).movable[0] >= 0.5
-    goal = load_goal(args.goal, scene, domain, movable=movable)
+    if args.executed and not args.memory:
+        raise NeurosymError("--executed says how remembered objects moved; it needs --memory.")
+    memory = None
+    if args.memory:
+        memory, scene = remember(args, scene, successor, domain)
+    goal = load_goal(args.goal, scene, domain, movable=movability(scene, successor))
     for note in goal.notes:
         print(note.render(), file=sys.stderr)
     config = SearchConfig(
@@ -93,6 +137,8 @@ def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
     result.stats["planner"] = args.planner
     result.stats["successor"] = successor.name
     plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
+    if memory is not None:
+        save_memory(memory, args.memory)
     return scene, goal, plan, result
 
 
@@ -121,6 +167,9 @@ def run_solve(args: argparse.Namespace) -> int:
         from neurosym.cli.simulate import report_execution
 
         domain = load_domain(args.domain) if args.domain else default_domain()
+        if args.memory:  # the world has every segment, also those the memory never saw
+            scene = load_scene(args.scene)
+            goal = load_goal(args.goal, scene, domain)
         holds, _ = report_execution(scene, plan, goal, domain)
         return 0 if plan.found and holds else 1
     return 0 if plan.found else 1

@@ -23,7 +23,7 @@ from neurosym.sim.world import World
 #: Range of random push lengths (metres).
 PUSH_LENGTH = (0.03, 0.15)
 #: Longest push an occluding proposal may ask for (metres).
-MAX_OCCLUDING_PUSH = 0.2
+MAX_OCCLUDING_PUSH = 0.25
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,240 @@
+"""Planning success by plan length (the paper's Table I) for every configuration, on one task set.
+
+Makes one task set (``neurosym tasks``) and evaluates on it, open loop:
+eRDTransformer vs eRD-GNN vs the geometric oracle successor, each with
+best-first search, greedy CEM and random shooting.  A configuration whose
+model directory is missing is skipped with a note.  Writes the table into
+the "## Planning success" section of benchmarks/RESULTS.md (replacing that
+section only) with the command, seed, machine and date, and the chart next
+to it.  Tasks and per-task results live under ``--out``, so a rerun resumes.
+
+    .venv/bin/python benchmarks/planning.py [--k 1,2,3,4] [--n N] [--erdt DIR] [--gnn DIR]
+        [--successors erdt,gnn,oracle] [--planners best-first,cem,random] [--workers 2]
+
+Without ``--n`` the tasks per plan length are sized so that the run stays
+within ``--budget-minutes`` even if every plan used its whole time limit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from neurosym.bench.evaluate import EvalConfig, evaluate
+from neurosym.bench.report import Summary, detail_table, plot_success, success_table, summarize
+from neurosym.bench.tasks import TaskSettings, generate_tasks
+from neurosym.resources import default_model_dir
+
+HERE = Path(__file__).resolve().parent
+SECTION = "## Planning success"
+SUCCESSORS = {"erdt": "eRDTransformer", "gnn": "eRD-GNN", "oracle": "oracle"}
+PLANNERS = ("best-first", "cem", "random")
+#: Seconds a task costs beyond planning (loading, executing the plan in physics), for sizing.
+TASK_OVERHEAD = 2.0
+#: Tasks per plan length when sizing by the time budget.
+N_RANGE = (2, 25)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One configuration of the comparison: a name for the table and what to evaluate."""
+
+    name: str
+    key: str
+    config: EvalConfig
+
+
+def model_problem(path: Path, arch: str) -> str | None:
+    """Why ``path`` cannot serve as the ``arch`` successor, or None if it can."""
+    config = path / "config.json"
+    if not config.is_file():
+        return f"no model at {path} (no config.json)"
+    try:
+        found = json.loads(config.read_text(encoding="utf-8")).get("arch", "erdt")
+    except (OSError, json.JSONDecodeError) as exc:
+        return f"{config} cannot be read ({exc})"
+    if found != arch:
+        return f"{path} is an {found!r} model, not {arch!r}"
+    return None
+
+
+def plan_runs(args: argparse.Namespace) -> tuple[list[Run], list[str]]:
+    """The configurations to evaluate, and a note for each one skipped."""
+    runs, notes = [], []
+    for successor in args.successors:
+        model = "oracle"
+        if successor != "oracle":
+            given = args.erdt if successor == "erdt" else args.gnn
+            if given is None:
+                notes.append(f"{SUCCESSORS[successor]}: skipped, no model directory given (--gnn).")
+                continue
+            problem = model_problem(Path(given), successor)
+            if problem:
+                notes.append(f"{SUCCESSORS[successor]}: skipped, {problem}.")
+                continue
+            model = str(given)
+        for planner in args.planners:
+            config = EvalConfig(model=model, planner=planner, time_limit=args.time_limit)
+            runs.append(
+                Run(f"{SUCCESSORS[successor]} + {planner}", f"{successor}.{planner}", config)
+            )
+    return runs, notes
+
+
+def size_n(args: argparse.Namespace, runs: int) -> int:
+    """Tasks per plan length that fit the budget with every plan at its time limit."""
+    per_task = args.time_limit + TASK_OVERHEAD
+    n = int(args.budget_minutes * 60 * args.workers / (max(runs, 1) * len(args.k) * per_task))
+    return max(N_RANGE[0], min(N_RANGE[1], n))
+
+
+def machine() -> str:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (
+        f"{os.cpu_count()} CPU cores ({platform.machine()}), Python {platform.python_version()}; "
+        f"load average {load:.1f} when the run started"
+    )
+
+
+def section(
+    summaries: list[Summary],
+    notes: list[str],
+    command: str,
+    settings: TaskSettings,
+    timing: str,
+    chart: str,
+) -> str:
+    envs = ", ".join(settings.envs)
+    lines = [
+        SECTION,
+        "",
+        "The paper's Table I: share of tasks whose goal holds on the world's full geometry after",
+        "the plan, made from the first partial-view observation, was executed open loop in",
+        "physics (docs/benchmark.md). Cells: success rate [95 % Wilson interval]. Tasks need",
+        "k steps: k random purposeful skills on k different objects achieved the goal first.",
+        "",
+        f"- command: `{command}`",
+        f"- task set: k = {', '.join(map(str, settings.ks))}; {settings.n} tasks per k, "
+        f"environments {envs} (taking turns), {settings.split} objects, seed {settings.seed}",
+        f"- machine: {machine()}",
+        f"- date: {datetime.date.today().isoformat()}; {timing}",
+        "",
+        success_table(summaries),
+        "",
+        "By environment, planning cost and failures (no plan: the planner gave up; skill",
+        "failed: a step failed in physics; goal failed: every step ran but a literal did not",
+        "hold; error: the planner raised, a bug):",
+        "",
+        detail_table(summaries),
+        "",
+    ]
+    lines += [f"- {note}" for note in notes]
+    if notes:
+        lines.append("")
+    lines += [f"![planning success by plan length]({chart})", ""]
+    return "\n".join(lines)
+
+
+def replace_section(path: Path, text: str) -> None:
+    """Put ``text`` in place of the file's "## Planning success" section (or append it)."""
+    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmark results\n"
+    lines = old.splitlines(keepends=True)
+    start = next((i for i, ln in enumerate(lines) if ln.rstrip() == SECTION), None)
+    if start is None:
+        new = old.rstrip("\n") + "\n\n" + text
+    else:
+        end = next(
+            (i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines)
+        )
+        rest = "".join(lines[end:])
+        new = "".join(lines[:start]) + text + ("\n" + rest if rest else "")
+    path.write_text(new, encoding="utf-8")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--k", type=lambda s: tuple(int(v) for v in s.split(",")), default=(1, 2, 3, 4))
+    ap.add_argument("--n", type=int, help="tasks per plan length (default: sized to the budget)")
+    ap.add_argument("--env", default="shelf,table,drawer")
+    ap.add_argument("--objects", choices=("heldout", "train"), default="heldout")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--erdt", type=Path, default=default_model_dir(), help="eRDTransformer dir")
+    ap.add_argument("--gnn", type=Path, help="eRD-GNN model directory")
+    ap.add_argument("--successors", type=lambda s: s.split(","), default=list(SUCCESSORS))
+    ap.add_argument("--planners", type=lambda s: s.split(","), default=list(PLANNERS))
+    ap.add_argument("--time-limit", type=float, default=10.0, help="seconds per plan")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--budget-minutes", type=float, default=55.0)
+    ap.add_argument("--out", type=Path, default=Path("runs/bench-planning"))
+    ap.add_argument("--results", type=Path, default=HERE / "RESULTS.md")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    args = ap.parse_args()
+    bad = [s for s in args.successors if s not in SUCCESSORS]
+    bad += [p for p in args.planners if p not in PLANNERS]
+    if bad:
+        sys.exit(f"unknown successor or planner {bad}; expected {list(SUCCESSORS)} / {PLANNERS}")
+
+    start = time.perf_counter()
+    runs, notes = plan_runs(args)
+    for note in notes:
+        print(note)
+    if not runs:
+        sys.exit("nothing to run: every configuration was skipped")
+    n = args.n if args.n is not None else size_n(args, len(runs))
+    settings = TaskSettings(args.k, n, tuple(args.env.split(",")), args.objects, args.seed)
+    bound = len(runs) * len(settings.slots()) * (args.time_limit + TASK_OVERHEAD) / args.workers
+    print(
+        f"{len(runs)} configurations x {len(settings.slots())} tasks; at most about "
+        f"{bound / 60:.0f} min if every plan used its {args.time_limit:g} s limit"
+    )
+    from tqdm import tqdm
+
+    name = "tasks_k{}_n{}_{}_{}_s{}".format(
+        "".join(map(str, settings.ks)), n, "-".join(settings.envs), settings.split, settings.seed
+    )
+    folder = args.out / name
+    bar = tqdm(total=len(settings.slots()), desc="tasks", disable=args.quiet)
+
+    def progress(slots):
+        for slot in slots:
+            yield slot
+            bar.update()
+
+    tasks = generate_tasks(folder, settings, progress=progress)
+    bar.close()
+    made = time.perf_counter()
+    summaries, task_seconds = [], 0.0
+    for run in runs:
+
+        def make_bar(total: int, initial: int, desc: str = run.name):
+            return tqdm(total=total, initial=initial, desc=desc, disable=args.quiet)
+
+        results = evaluate(
+            tasks, run.config, folder / "results" / run.key, args.workers, progress=make_bar
+        )
+        summaries.append(summarize(run.name, results))
+        task_seconds += sum(r.seconds for r in results)
+        print(f"{run.name}: {summaries[-1].overall.cell()}", flush=True)
+    command = ".venv/bin/python benchmarks/planning.py " + " ".join(sys.argv[1:])
+    chart = args.results.with_name("planning_success.png")
+    plot_success(summaries, chart, title=f"{settings.split} objects, seed {settings.seed}")
+    timing = (
+        f"this invocation {(time.perf_counter() - start) / 60:.1f} min wall-clock (task set "
+        f"{(made - start) / 60:.1f} min, {args.workers} workers); the evaluations took "
+        f"{task_seconds / 60:.1f} min of task time in all (per-task seconds summed, including "
+        "results reused from an earlier run)"
+    )
+    text = section(summaries, notes, command.strip(), settings, timing, chart.name)
+    replace_section(args.results, text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,397 @@
+"""Running a planner configuration on a task set: plan, execute in physics, check the goal.
+
+A task counts as solved only when the executed plan makes the goal hold on
+the world's *full geometry* (:func:`neurosym.sim.execute.goal_achieved`),
+whatever the planner predicted.  Open loop plans once from the first
+observation and executes the whole plan, stopping at a failed skill; closed
+loop replans from each new observation after every step, so it can recover
+from a skill that went wrong, and stops when the planner finds the goal
+already reached, when it can find no plan, or when its step budget is spent.
+
+Each task's result is one JSON file, written when the task finishes, named
+after the task and stamped with the task's fingerprint and the
+configuration: a rerun skips what is done, and a result never silently
+belongs to another task set or configuration.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field, replace
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Protocol
+
+from neurosym.atomic import write_text
+from neurosym.bench.tasks import Task, TaskSet
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain, default_domain
+from neurosym.lang.goal import load_goal
+from neurosym.memory import ObjectMemory, predicted_motion
+from neurosym.plan import Plan, PlanStep
+from neurosym.planner.export import goal_text, to_plan
+from neurosym.planner.registry import PLANNERS, make_successor, planner_class
+from neurosym.planner.search import SearchConfig
+from neurosym.planner.successor import Successor, SuccessorStats
+from neurosym.scene import Scene, load_scene
+from neurosym.sim.execute import SIM_SKILLS, execute_plan, goal_achieved
+from neurosym.sim.labels import Labels
+from neurosym.sim.proposals import Proposal
+from neurosym.sim.scenes import observe, world_from_scene
+from neurosym.sim.skills import SkillResult
+
+RESULT_FORMAT = "neurosym.bench-result/1"
+#: Failure categories, in the order reports list them.
+#: ``error`` is a planner or successor that raised: a bug to fix, counted rather than
+#: allowed to end a long run (the result keeps the exception).
+CATEGORIES = ("success", "no_plan", "skill_failed", "goal_failed", "step_limit", "error")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One configuration of the benchmark: successor, planner and how plans are executed.
+
+    ``model`` is ``oracle`` or a model directory (None: the shipped model).
+    ``max_depth`` bounds plan length; left at None, :func:`evaluate` makes it
+    the search default or the longest witness of the task set if that is
+    longer, the same for every task, so that no task is lost to a depth limit
+    and no planner is told a task's k.
+    """
+
+    model: str | None = "oracle"
+    planner: str = "best-first"
+    memory: bool = False
+    closed_loop: bool = False
+    time_limit: float = 10.0
+    max_depth: int | None = None
+    max_steps: int | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise NeurosymError(
+                f"unknown planner {self.planner!r}; expected one of {', '.join(PLANNERS)}."
+            )
+        if self.memory and not self.closed_loop:
+            raise NeurosymError(
+                "--memory on needs --closed-loop: the object memory remembers segments between "
+                "observations, and open loop plans from a single one."
+            )
+        if self.max_steps is not None and self.max_steps < 1:
+            raise NeurosymError(f"max_steps must be at least 1, got {self.max_steps!r}.")
+        self.search()  # SearchConfig checks the search settings
+
+    @property
+    def depth(self) -> int:
+        return self.max_depth if self.max_depth is not None else SearchConfig().max_depth
+
+    @property
+    def step_budget(self) -> int:
+        """Steps a closed loop may execute: room to repair each of the plan's steps once."""
+        return self.max_steps if self.max_steps is not None else 2 * self.depth
+
+    def search(self) -> SearchConfig:
+        return SearchConfig(max_depth=self.depth, time_limit=self.time_limit, seed=self.seed)
+
+    def for_tasks(self, tasks: TaskSet) -> EvalConfig:
+        """This configuration with its depth bound fixed for ``tasks`` (see the class doc)."""
+        if self.max_depth is not None or not tasks.tasks:
+            return self
+        return replace(self, max_depth=max(self.depth, max(t.k for t in tasks.tasks)))
+
+    @property
+    def label(self) -> str:
+        """A short name for tables and file names: successor, planner, loop, memory."""
+        model = "oracle" if self.model == "oracle" else Path(self.model or "default").name
+        loop = "closed" if self.closed_loop else "open"
+        return f"{model}.{self.planner}.{loop}" + (".memory" if self.memory else "")
+
+    def as_json(self) -> dict:
+        out = asdict(self)
+        out["model"] = self.model if self.model in (None, "oracle") else os.fspath(self.model)
+        out["step_budget"] = self.step_budget
+        return out
+
+
+@dataclass
+class TaskResult:
+    """What happened on one task; ``category`` is the first thing that went wrong."""
+
+    id: str
+    k: int
+    env: str
+    fingerprint: str
+    config: dict
+    found: bool
+    success: bool
+    category: str
+    failed_literals: list[str] = field(default_factory=list)
+    skill_failures: list[str] = field(default_factory=list)
+    steps_planned: int = 0
+    steps_executed: int = 0
+    plans: int = 0
+    planning_seconds: float = 0.0
+    successor_evaluations: int = 0
+    expanded: int = 0
+    executed: list[dict] = field(default_factory=list)
+    error: str = ""
+    seconds: float = 0.0
+
+    def as_json(self) -> dict:
+        return {"format": RESULT_FORMAT, **asdict(self)}
+
+    @classmethod
+    def from_json(cls, data: dict, where: str) -> TaskResult:
+        if data.get("format") != RESULT_FORMAT:
+            raise NeurosymError(f"{where}: not a benchmark result (format {RESULT_FORMAT!r}).")
+        fields = {k: v for k, v in data.items() if k != "format"}
+        try:
+            result = cls(**fields)
+        except TypeError as exc:
+            raise NeurosymError(f"{where}: malformed benchmark result ({exc}).") from None
+        if result.category not in CATEGORIES or result.success != (result.category == "success"):
+            raise NeurosymError(f"{where}: unknown or inconsistent category {result.category!r}.")
+        return result
+
+
+class _Planning:
+    """Plans one goal on one observation and adds the cost to the task's tally."""
+
+    def __init__(self, successor: Successor, domain: Domain, config: EvalConfig) -> None:
+        self.successor, self.domain, self.config = successor, domain, config
+
+    def plan(self, scene: Scene, task: Task, tally: TaskResult) -> Plan:
+        goal = load_goal(task.goal_path, scene, self.domain, movable=scene.movable())
+        self.successor.stats = SuccessorStats()  # per plan, not cumulative over tasks
+        planner = planner_class(self.config.planner)
+        result = planner(self.successor, scene, goal, self.domain, self.config.search()).run()
+        plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
+        tally.plans += 1
+        tally.planning_seconds += float(result.stats.get("seconds", 0.0))
+        tally.successor_evaluations += int(result.stats.get("successor_states", 0))
+        tally.expanded += int(result.stats.get("expanded", 0))
+        return plan
+
+
+def _step_record(step: PlanStep, result: SkillResult) -> dict:
+    return {
+        "skill": step.skill,
+        "object": step.object,
+        "support": step.support,
+        "params": {k: round(float(v), 5) for k, v in step.params.items()},
+        "ok": result.ok,
+        "reason": result.reason,
+    }
+
+
+def _finish(
+    tally: TaskResult, scene: Scene, task: Task, domain: Domain, labels: Labels, category: str
+) -> TaskResult:
+    """Check the goal on the final full-geometry labels and settle the category."""
+    goal = load_goal(task.goal_path, scene, domain)
+    holds, truth = goal_achieved(goal, domain, labels)
+    tally.failed_literals = [
+        lit.text for lit, ok in zip(goal.literals, truth, strict=True) if not ok
+    ]
+    tally.success = bool(holds)
+    tally.category = "success" if holds else category
+    return tally
+
+
+def _open_loop(
+    planning: _Planning, task: Task, scene: Scene, tally: TaskResult, domain: Domain
+) -> TaskResult:
+    plan = planning.plan(scene, task, tally)
+    tally.found = plan.found
+    tally.steps_planned = len(plan.steps)
+    if not plan.found:
+        tally.category = "no_plan"
+        return tally
+    execution = execute_plan(scene, plan)
+    tally.executed = [
+        _step_record(s, r) for s, r in zip(plan.steps, execution.results, strict=False)
+    ]
+    tally.steps_executed = len(execution.results)
+    tally.skill_failures = [r.reason for r in execution.results if not r.ok]
+    category = "skill_failed" if not execution.completed else "goal_failed"
+    return _finish(tally, scene, task, domain, execution.after, category)
+
+
+def _closed_loop(
+    planning: _Planning, task: Task, scene: Scene, tally: TaskResult, domain: Domain
+) -> TaskResult:
+    config = planning.config
+    memory = ObjectMemory() if config.memory else None
+    if memory is not None:
+        memory.update([], {}, scene)
+    with world_from_scene(scene) as world:
+        _, labels = observe(world)
+        view = scene if memory is None else memory.augment(scene)
+        category = "step_limit"
+        for t in range(config.step_budget + 1):
+            plan = planning.plan(view, task, tally)
+            if t == 0:
+                tally.found = plan.found
+                tally.steps_planned = len(plan.steps)
+            if not plan.found:
+                category = "no_plan"
+                break
+            if not plan.steps:  # the planner believes the goal holds
+                category = "goal_failed"
+                break
+            if t == config.step_budget:
+                break
+            step = plan.steps[0]
+            params = tuple(step.params[n] for n in SIM_SKILLS[step.skill])
+            result = Proposal(step.skill, step.object, params, step.support).execute(world)
+            tally.executed.append(_step_record(step, result))
+            tally.steps_executed += 1
+            if not result.ok:
+                tally.skill_failures.append(result.reason)
+            observation, labels = observe(world)
+            view = observation
+            if memory is not None:
+                belief = memory.belief()
+                motion = predicted_motion(planning.successor, belief, [step], domain)
+                memory.update([step], motion, observation)
+                view = memory.augment(observation)
+    return _finish(tally, scene, task, domain, labels, category)
+
+
+def run_task(task: Task, config: EvalConfig, successor: Successor, domain: Domain) -> TaskResult:
+    """Plan and execute one task under ``config``; see the module docstring."""
+    start = time.perf_counter()
+    tally = TaskResult(
+        task.id, task.k, task.env, task.fingerprint(), config.as_json(), False, False, "no_plan"
+    )
+    scene = load_scene(task.scene_path)
+    planning = _Planning(successor, domain, config)
+    run = _closed_loop if config.closed_loop else _open_loop
+    try:
+        result = run(planning, task, scene, tally, domain)
+    except NeurosymError:
+        raise  # bad input: the whole run stops with the message
+    except Exception as exc:  # recorded as the task's outcome, see CATEGORIES
+        result = tally
+        result.success, result.category = False, "error"
+        result.error = f"{type(exc).__name__}: {exc}"
+    result.planning_seconds = round(result.planning_seconds, 4)
+    result.seconds = round(time.perf_counter() - start, 3)
+    return result
+
+
+# -- many tasks, resumably --------------------------------------------------
+
+
+class ProgressBar(Protocol):
+    def update(self, n: int = 1) -> object: ...
+
+    def close(self) -> object: ...
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(config: EvalConfig, threads: int | None) -> None:
+    """Load the successor once per process; one torch thread each when processes share cores."""
+    if threads and config.model != "oracle":
+        import torch
+
+        torch.set_num_threads(threads)
+    domain = default_domain()
+    _WORKER["domain"] = domain
+    _WORKER["successor"] = make_successor(config.model, domain)
+
+
+def _work(task: Task, config: EvalConfig, out: str) -> TaskResult:
+    result = run_task(task, config, _WORKER["successor"], _WORKER["domain"])
+    save_result(result, Path(out) / f"{task.id}.json")
+    return result
+
+
+def save_result(result: TaskResult, path: Path) -> None:
+    write_text(path, json.dumps(result.as_json(), indent=1) + "\n")
+
+
+def _done(path: Path, task: Task, config: EvalConfig) -> TaskResult | None:
+    """The finished result of ``task`` under ``config`` at ``path``, if there is one."""
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError:
+        return None  # a file we did not finish writing (atomic writes make this rare): redo
+    result = TaskResult.from_json(data, str(path))
+    if result.config != config.as_json():
+        raise NeurosymError(
+            f"{path} was made with another configuration ({result.config}); use another --out, "
+            "or delete the folder to start over."
+        )
+    if result.fingerprint != task.fingerprint():
+        raise NeurosymError(
+            f"{path} belongs to another version of {task.id} (its scene or goal changed); "
+            "use another --out, or delete the folder to start over."
+        )
+    return result
+
+
+def evaluate(
+    tasks: TaskSet,
+    config: EvalConfig,
+    results_dir: str | os.PathLike,
+    workers: int = 1,
+    progress: Callable[[int, int], ProgressBar] | None = None,
+) -> list[TaskResult]:
+    """Results of every task under ``config``, running only those not finished before.
+
+    ``progress(total, done)`` makes a progress bar (tqdm's ``update`` and
+    ``close``); tasks run in ``workers`` processes when there is more than one.
+    """
+    config = config.for_tasks(tasks)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise NeurosymError(f"workers must be an integer >= 1, got {workers!r}.")
+    if config.model != "oracle":  # a missing model fails here, not in every worker
+        from neurosym.planner.latent import resolve_model_dir
+
+        resolve_model_dir(config.model)
+    out = Path(results_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, TaskResult] = {}
+    todo = []
+    for task in tasks.tasks:
+        done = _done(out / f"{task.id}.json", task, config)
+        if done is None:
+            todo.append(task)
+        else:
+            results[task.id] = done
+    bar = progress(len(tasks.tasks), len(results)) if progress else None
+    try:
+        if todo and (workers == 1 or len(todo) == 1):
+            _init_worker(config, None)
+            for task in todo:
+                results[task.id] = _work(task, config, str(out))
+                if bar is not None:
+                    bar.update()
+        elif todo:
+            ctx = get_context("spawn")
+            with ProcessPoolExecutor(
+                workers, mp_context=ctx, initializer=_init_worker, initargs=(config, 1)
+            ) as pool:
+                futures = [pool.submit(_work, t, config, str(out)) for t in todo]
+                try:
+                    for f in as_completed(futures):
+                        r = f.result()
+                        results[r.id] = r
+                        if bar is not None:
+                            bar.update()
+                except BaseException:  # Ctrl-C or a bad input: stop, keep what is written
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return [results[t.id] for t in tasks.tasks]

@@ -1,0 +1,583 @@
+"""Benchmark tasks: a scene, a goal that needs k skills, and a witness plan that achieves it.
+
+A task is made in the simulator, never written by hand, so that its goal is
+known to be reachable in physics: a fresh world of the requested environment
+and object split, then k random skills on k *different* objects
+(:func:`neurosym.sim.proposals.random_skill`), each kept only if it completed,
+respected the domain's precondition, and made some relation of its object true
+that was false before.  The goal is one literal per moved object, each false
+in the first state, made true by that object's step and still true at the end
+(from full-geometry labels).  The last step's literal is false after steps
+0..k-1, so the witness needs all k steps; placement literals (``on`` /
+``inside`` an environment part) are preferred because only moving that
+object can make them true.  Every object a goal names is in view in the first
+observation: a planner cannot be asked about a segment it has never seen.
+
+The witness is recorded as it would be replayed: every candidate step runs on
+a world rebuilt from the saved scene plus the steps accepted so far (a failed
+or useless step is undone by rebuilding), and the finished task is replayed
+from its files (:func:`neurosym.sim.execute.execute_plan`) and kept only if
+the goal holds again.  A rejected world seed is replaced by the next one,
+boundedly.  Everything is drawn from one generator per task, seeded with
+(set seed, k, index, attempt), so a task set is a pure function of its
+settings.
+
+Files per task, ordinary enough for any planner: ``scene.npz`` (the first
+observation, with its ``sim`` key), ``goal.g``, ``witness.json`` (a
+plan.json) and ``meta.json``; the set's ``tasks.json`` indexes them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from neurosym.atomic import write_text
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain, default_domain
+from neurosym.lang.goal import Goal, compile_goal, load_goal, scene_info
+from neurosym.plan import Plan, PlanStep, load_plan, save_plan
+from neurosym.planner.choices import Choice, ChoiceGenerator
+from neurosym.relations import RELATIONS, relation_tensor
+from neurosym.scene import Scene, load_scene, save_scene, scene_arrays
+from neurosym.sim.execute import execute_plan, goal_achieved
+from neurosym.sim.furniture import FAMILIES
+from neurosym.sim.labels import Labels
+from neurosym.sim.proposals import Proposal, random_skill
+from neurosym.sim.scenes import NUM_OBJECTS, generate_world, observe, world_from_scene
+from neurosym.sim.world import World
+
+TASKS_FORMAT = "neurosym.bench-tasks/1"
+TASK_FORMAT = "neurosym.bench-task/1"
+#: Object libraries a task set may draw from (neurosym.sim.objects' splits).
+SPLITS = ("train", "heldout")
+#: Predicates goals are made of, in order of preference within a tier (see _tier).
+GOAL_PREDICATES = ("on", "inside", "left", "right", "front", "behind")
+#: Each step moves a different object, so k is bounded by the objects a world holds.
+MAX_K = NUM_OBJECTS[1]
+#: Tasks per plan length at most (four-digit task ids).
+MAX_PER_K = 2000
+#: World seeds tried for one task before giving up.
+SEED_ATTEMPTS = 60
+#: Skill proposals tried for one witness step before the world seed is given up.
+STEP_TRIES = 24
+#: Wall-clock bound on making one task (seconds); beyond it the set cannot be made.
+TASK_TIME_LIMIT = 300.0
+TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
+
+
+@dataclass(frozen=True)
+class TaskSettings:
+    """What a task set is a function of: plan lengths, tasks per length, environments,
+    object split and seed."""
+
+    ks: tuple[int, ...]
+    n: int
+    envs: tuple[str, ...]
+    split: str = "heldout"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        """Settings come from the command line: one readable error for each kind of mistake."""
+        if not self.ks or any(
+            isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_K for k in self.ks
+        ):
+            raise NeurosymError(
+                f"plan lengths must be integers from 1 to {MAX_K} (each step moves a different "
+                f"object and a world holds at most {MAX_K}), got {list(self.ks)!r}."
+            )
+        if len(set(self.ks)) != len(self.ks):
+            raise NeurosymError(f"plan lengths are listed twice in {list(self.ks)!r}.")
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or not 1 <= self.n <= MAX_PER_K:
+            raise NeurosymError(
+                f"tasks per plan length must be an integer from 1 to {MAX_PER_K}, got {self.n!r}."
+            )
+        bad = [e for e in self.envs if e not in FAMILIES]
+        if not self.envs or bad:
+            raise NeurosymError(
+                f"unknown environment(s) {', '.join(map(repr, bad)) or '(none given)'}; "
+                f"expected a comma-separated list of {', '.join(FAMILIES)}."
+            )
+        if self.split not in SPLITS:
+            raise NeurosymError(
+                f"unknown object split {self.split!r}; expected {' or '.join(SPLITS)}."
+            )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise NeurosymError(f"the seed must be an integer >= 0, got {self.seed!r}.")
+
+    def as_json(self) -> dict:
+        return {
+            "k": list(self.ks),
+            "n": self.n,
+            "env": list(self.envs),
+            "objects": self.split,
+            "seed": self.seed,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict, where: str) -> TaskSettings:
+        try:
+            return cls(
+                tuple(data["k"]), data["n"], tuple(data["env"]), data["objects"], data["seed"]
+            )
+        except (KeyError, TypeError) as exc:
+            raise NeurosymError(f"{where}: malformed task-set settings ({exc!r}).") from None
+
+    def slots(self) -> list[tuple[str, int, str, int]]:
+        """(task id, k, environment, index within k) of every task, in file order.
+
+        Environments take turns within each plan length, so every k is split
+        evenly between them.
+        """
+        out = []
+        for k in self.ks:
+            for i in range(self.n):
+                out.append((f"task_{len(out) + 1:04d}", k, self.envs[i % len(self.envs)], i))
+        return out
+
+
+@dataclass(frozen=True)
+class Task:
+    """One task as it lies in its folder."""
+
+    id: str
+    k: int
+    env: str
+    seed: int
+    split: str
+    literals: tuple[str, ...]
+    folder: Path
+
+    @property
+    def scene_path(self) -> Path:
+        return self.folder / "scene.npz"
+
+    @property
+    def goal_path(self) -> Path:
+        return self.folder / "goal.g"
+
+    @property
+    def witness_path(self) -> Path:
+        return self.folder / "witness.json"
+
+    def fingerprint(self) -> str:
+        """Hash of the scene's arrays and the goal text: a result belongs to exactly these.
+
+        Arrays, not file bytes: a zip archive stamps its members with the time
+        of writing, so the same task made twice differs in bytes only there.
+        """
+        h = hashlib.sha256()
+        arrays = scene_arrays(load_scene(self.scene_path))
+        for key in sorted(arrays):
+            a = np.ascontiguousarray(arrays[key])
+            h.update(f"{key}:{a.dtype.str}:{a.shape}".encode())
+            h.update(a.tobytes())
+        h.update(self.goal_path.read_bytes())
+        return h.hexdigest()[:16]
+
+    def index_entry(self) -> dict:
+        return {
+            "id": self.id,
+            "k": self.k,
+            "env": self.env,
+            "seed": self.seed,
+            "split": self.split,
+            "literals": list(self.literals),
+        }
+
+
+@dataclass(frozen=True)
+class TaskSet:
+    folder: Path
+    settings: TaskSettings
+    tasks: tuple[Task, ...]
+
+
+# -- literals ---------------------------------------------------------------
+
+
+def _truth(rel: np.ndarray) -> dict[str, np.ndarray]:
+    """(S, S) truth of every goal predicate from a relation tensor in RELATIONS order.
+
+    ``on`` is derived as the domain derives it.
+    """
+    out = {r: rel[:, :, RELATIONS.index(r)] for r in GOAL_PREDICATES if r != "on"}
+    out["on"] = rel[:, :, RELATIONS.index("above")] & rel[:, :, RELATIONS.index("contact")]
+    return out
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    predicate: str
+    obj: int
+    other: int
+
+
+def _achieved_by(draft: _Draft, step: int, obj: int, others: list[int]) -> list[_Candidate]:
+    """Literals about ``obj`` that step ``step`` achieved and that still hold now.
+
+    In full geometry: false in states 0..step-1, true in states step..now.
+    In the view (the geometric grounding of the observed points): false in
+    the first observation and true in the latest one, so that the goal's
+    truth can be read from what a planner is given, not only from geometry
+    no sensor sees.
+    """
+    others = [s for s in others if s != obj]
+    out = []
+    for pred in GOAL_PREDICATES:
+        series = np.stack([t[pred][obj, others] for t in draft.tables])  # (T, len(others))
+        ok = ~series[:step].any(axis=0) & series[step:].all(axis=0)
+        ok &= ~draft.views[0][pred][obj, others] & draft.views[-1][pred][obj, others]
+        out += [_Candidate(pred, obj, others[j]) for j in np.flatnonzero(ok)]
+    return out
+
+
+def _tier(c: _Candidate, kinds: tuple[str, ...]) -> int:
+    """Placement on/in an environment part first: only moving the object achieves it."""
+    placement = c.predicate in ("on", "inside")
+    return (0 if placement else 2) + (0 if kinds[c.other] == "environment" else 1)
+
+
+# -- making one task --------------------------------------------------------
+
+
+class _Rejected(Exception):
+    """This world seed gives no task; the reason goes to the attempt log."""
+
+
+@dataclass
+class _Draft:
+    """A task in the making: the first scene, the steps kept and the states they lead to.
+
+    ``tables`` hold each state's predicate truth in full geometry, ``views``
+    the same from that state's observed points.
+    """
+
+    scene: Scene
+    steps: list[Proposal]
+    tables: list[dict[str, np.ndarray]]
+    views: list[dict[str, np.ndarray]]
+    labels: list[Labels]
+
+    def extended(self, step: Proposal, view: Scene, labels: Labels) -> _Draft:
+        return _Draft(
+            self.scene,
+            [*self.steps, step],
+            [*self.tables, _truth(labels.relations)],
+            [*self.views, _truth(relation_tensor(view.boxes()))],
+            [*self.labels, labels],
+        )
+
+
+def _replay(scene: Scene, steps: list[Proposal]) -> World:
+    """The world of ``scene`` with ``steps`` executed: exactly what a replay will see."""
+    world = world_from_scene(scene)
+    for step in steps:
+        if not step.execute(world).ok:
+            world.close()
+            raise _Rejected("an accepted step failed when replayed")
+    return world
+
+
+def _in_bounds(proposal: Proposal, domain: Domain) -> bool:
+    low, high = domain.skills[proposal.skill].bounds
+    return bool(np.all(np.asarray(proposal.params) >= low) and np.all(proposal.params <= high))
+
+
+def _witness_step(
+    world: World,
+    draft: _Draft,
+    rng: np.random.Generator,
+    domain: Domain,
+    choices: ChoiceGenerator,
+    eligible: set[str],
+    others: list[int],
+) -> tuple[World, _Draft | None]:
+    """Try proposals until one is purposeful and keeps every earlier step purposeful.
+
+    Returns the (possibly rebuilt) world and the draft with the step, or None.
+    """
+    names = draft.scene.names
+    labels = draft.labels[-1]
+    rel = labels.relations[:, :, [RELATIONS.index(r) for r in domain.relations]]
+    movable = np.array([k == "object" for k in labels.kind], np.float64)
+    for _ in range(STEP_TRIES):
+        proposal = random_skill(world, rng)
+        if proposal is None or proposal.object not in eligible or not _in_bounds(proposal, domain):
+            continue
+        support = names.index(proposal.support) if proposal.support else -1
+        choice = Choice(proposal.skill, names.index(proposal.object), support)
+        if (
+            choices.precondition_probability(choice, rel[None].astype(float), movable[None])[0]
+            < 0.5
+        ):
+            continue
+        if proposal.execute(world).ok:
+            grown = draft.extended(proposal, *observe(world))
+            moved = [names.index(s.object) for s in grown.steps]
+            if all(_achieved_by(grown, j + 1, o, others) for j, o in enumerate(moved)):
+                eligible.discard(proposal.object)
+                return world, grown
+        # A failed or useless step changed the world: go back to the accepted prefix.
+        world.close()
+        world = _replay(draft.scene, draft.steps)
+    return world, None
+
+
+def _goal_text(task_id: str, k: int, env: str, literals: list[str]) -> str:
+    header = f"# {task_id}: {k}-step task in a {env} world (made by 'neurosym tasks')\n"
+    return header + "\n".join(literals) + "\n"
+
+
+def _attempt(
+    k: int,
+    env: str,
+    settings: TaskSettings,
+    rng: np.random.Generator,
+    domain: Domain,
+) -> tuple[Scene, list[Proposal], list[_Candidate], list[Labels], int]:
+    """One world seed: the scene, witness, chosen literals, states and seed, or _Rejected."""
+    world_seed = int(rng.integers(2**31 - 1))
+    count = int(rng.integers(max(k, NUM_OBJECTS[0]), NUM_OBJECTS[1] + 1))
+    with generate_world(env, world_seed, settings.split, count) as world:
+        scene, first = observe(world)
+    names = scene.names
+    observed = scene.observed
+    eligible = {
+        n for n, kind, o in zip(names, scene.kind, observed, strict=True) if o and kind == "object"
+    }
+    if len(eligible) < k:
+        raise _Rejected(f"only {len(eligible)} objects in view, {k} needed")
+    # Frames (a shelf's walls and back) enclose the whole shelf: relations to them say nothing.
+    others = [i for i in range(len(names)) if observed[i] and first.types[i] != "frame"]
+    info = scene_info(scene, domain)
+    choices = ChoiceGenerator(scene, domain, Goal((), names, info.types))
+    draft = _Draft(
+        scene, [], [_truth(first.relations)], [_truth(relation_tensor(scene.boxes()))], [first]
+    )
+    world = world_from_scene(scene)
+    try:
+        for j in range(k):
+            world, grown = _witness_step(world, draft, rng, domain, choices, eligible, others)
+            if grown is None:
+                raise _Rejected(f"no purposeful step {j + 1} in {STEP_TRIES} tries")
+            draft = grown
+    finally:
+        world.close()
+    chosen = []
+    for j, step in enumerate(draft.steps):
+        found = _achieved_by(draft, j + 1, names.index(step.object), others)
+        best = min(_tier(c, scene.kind) for c in found)
+        pool = [c for c in found if _tier(c, scene.kind) == best]
+        chosen.append(pool[int(rng.integers(len(pool)))])
+    return scene, draft.steps, chosen, draft.labels, world_seed
+
+
+def _literal_text(c: _Candidate, names: tuple[str, ...]) -> str:
+    return f"{c.predicate}({names[c.obj]}, {names[c.other]})"
+
+
+def _witness_plan(goal: str, steps: list[Proposal], domain: Domain) -> Plan:
+    out = []
+    for s in steps:
+        keys = domain.skills[s.skill].param_names
+        out.append(PlanStep(s.skill, s.object, dict(zip(keys, s.params, strict=True)), s.support))
+    return Plan(goal, True, tuple(out), {"source": "witness"})
+
+
+def _check_states(goal: Goal, domain: Domain, labels: list[Labels]) -> None:
+    """The goal must fail before the last step and hold after it, by the evaluator's own test."""
+    held = [goal_achieved(goal, domain, lab)[0] for lab in labels]
+    if any(held[:-1]) or not held[-1]:
+        raise RuntimeError(
+            f"task literals disagree with goal_achieved: goal holds in states {held}; "
+            "the benchmark's literal table and the evaluator must use the same relations."
+        )
+
+
+def _replays(folder: Path, domain: Domain) -> bool:
+    """Replay the witness from the written files, as any evaluator would."""
+    scene = load_scene(folder / "scene.npz")
+    goal = load_goal(folder / "goal.g", scene, domain)
+    plan = load_plan(str(folder / "witness.json"), domain, scene.names)
+    execution = execute_plan(scene, plan)
+    return execution.completed and goal_achieved(goal, domain, execution.after)[0]
+
+
+def make_task(
+    folder: Path,
+    task_id: str,
+    k: int,
+    env: str,
+    index: int,
+    settings: TaskSettings,
+    domain: Domain,
+) -> Task:
+    """Make one task in ``folder`` (replaced whole), trying world seeds until one works."""
+    deadline = time.perf_counter() + TASK_TIME_LIMIT
+    reasons: dict[str, int] = {}
+    tmp = folder.with_name(f".{folder.name}.tmp")
+    for attempt in range(SEED_ATTEMPTS):
+        if time.perf_counter() > deadline:
+            break
+        rng = np.random.default_rng(np.random.SeedSequence([settings.seed, k, index, attempt]))
+        try:
+            scene, steps, chosen, labels, world_seed = _attempt(k, env, settings, rng, domain)
+        except _Rejected as why:
+            reasons[str(why)] = reasons.get(str(why), 0) + 1
+            continue
+        literals = [_literal_text(c, scene.names) for c in chosen]
+        text = _goal_text(task_id, k, env, literals)
+        goal = compile_goal(text, scene, domain)
+        _check_states(goal, domain, labels)
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        save_scene(scene, tmp / "scene.npz")
+        write_text(tmp / "goal.g", text)
+        save_plan(_witness_plan(" and ".join(literals), steps, domain), tmp / "witness.json")
+        if not _replays(tmp, domain):
+            reasons["the witness did not replay"] = reasons.get("the witness did not replay", 0) + 1
+            continue
+        meta = {
+            "format": TASK_FORMAT,
+            "id": task_id,
+            "k": k,
+            "env": env,
+            "seed": world_seed,
+            "split": settings.split,
+            "index": index,
+            "attempt": attempt,
+            "literals": literals,
+            "moved": [s.object for s in steps],
+            "objects": sum(kd == "object" for kd in scene.kind),
+            "hidden_at_end": [
+                n
+                for n in labels[-1].hidden()
+                if labels[-1].kind[labels[-1].names.index(n)] == "object"
+            ],
+            "settings": settings.as_json(),
+        }
+        write_text(tmp / "meta.json", json.dumps(meta, indent=1) + "\n")
+        shutil.rmtree(folder, ignore_errors=True)
+        os.replace(tmp, folder)
+        return Task(task_id, k, env, world_seed, settings.split, tuple(literals), folder)
+    shutil.rmtree(tmp, ignore_errors=True)
+    summary = "; ".join(f"{why} ({n}x)" for why, n in sorted(reasons.items())) or "out of time"
+    raise NeurosymError(
+        f"could not make {task_id} ({k} steps, {env}, {settings.split} objects) from "
+        f"{SEED_ATTEMPTS} world seeds within {TASK_TIME_LIMIT:.0f} s: {summary}. Ask for "
+        "shorter plans or another environment."
+    )
+
+
+# -- task sets --------------------------------------------------------------
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise NeurosymError(f"{path}: cannot read it ({exc.strerror}).") from None
+    except json.JSONDecodeError as exc:
+        raise NeurosymError(f"{path}: not JSON (line {exc.lineno}: {exc.msg}).") from None
+    if not isinstance(data, dict):
+        raise NeurosymError(f"{path}: expected a JSON object.")
+    return data
+
+
+def _task_from_meta(folder: Path, meta: dict) -> Task:
+    try:
+        return Task(
+            str(meta["id"]),
+            int(meta["k"]),
+            str(meta["env"]),
+            int(meta["seed"]),
+            str(meta["split"]),
+            tuple(str(x) for x in meta["literals"]),
+            folder,
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise NeurosymError(f"{folder / 'meta.json'}: malformed task record ({exc!r}).") from None
+
+
+def _finished(folder: Path, settings: TaskSettings, task_id: str, k: int, env: str) -> Task | None:
+    """The task already in ``folder`` if an earlier run of the same settings finished it."""
+    if not all((folder / f).is_file() for f in TASK_FILES):
+        return None
+    meta = _read_json(folder / "meta.json")
+    if meta.get("settings") != settings.as_json():
+        raise NeurosymError(
+            f"{folder} holds a task of another task set ({meta.get('settings')!r}); use another "
+            "--out folder, or the same settings to finish the set."
+        )
+    task = _task_from_meta(folder, meta)
+    return task if (task.id, task.k, task.env) == (task_id, k, env) else None
+
+
+def generate_tasks(
+    out_dir: str | os.PathLike,
+    settings: TaskSettings,
+    domain: Domain | None = None,
+    progress: Callable[[Iterator], Iterator] | None = None,
+) -> TaskSet:
+    """Make (or finish making) the task set of ``settings`` in ``out_dir``.
+
+    Tasks an interrupted run finished are kept; an index of another set is
+    an error, so two sets never mix in one folder.
+    """
+    domain = domain or default_domain()
+    out = Path(out_dir)
+    index = out / "tasks.json"
+    if index.exists():
+        old = TaskSettings.from_json(_read_json(index).get("settings", {}), str(index))
+        if old != settings:
+            raise NeurosymError(
+                f"{out} holds another task set ({old.as_json()}); use another --out folder, "
+                "or the same settings to finish or re-check the set."
+            )
+    out.mkdir(parents=True, exist_ok=True)
+    slots = settings.slots()
+    tasks = []
+    for task_id, k, env, i in progress(slots) if progress else slots:
+        folder = out / task_id
+        task = _finished(folder, settings, task_id, k, env)
+        tasks.append(task or make_task(folder, task_id, k, env, i, settings, domain))
+    data = {
+        "format": TASKS_FORMAT,
+        "settings": settings.as_json(),
+        "tasks": [t.index_entry() for t in tasks],
+    }
+    write_text(index, json.dumps(data, indent=1) + "\n")
+    return TaskSet(out, settings, tuple(tasks))
+
+
+def load_tasks(folder: str | os.PathLike) -> TaskSet:
+    """Read a task set's index and check that every task's files are there."""
+    root = Path(folder)
+    index = root / "tasks.json"
+    if not index.is_file():
+        raise NeurosymError(
+            f"{root}: no tasks.json here; make a task set with 'neurosym tasks --out {root}'."
+        )
+    data = _read_json(index)
+    if data.get("format") != TASKS_FORMAT or not isinstance(data.get("tasks"), list):
+        raise NeurosymError(f"{index}: not a task-set index (format {TASKS_FORMAT!r}).")
+    settings = TaskSettings.from_json(data.get("settings", {}), str(index))
+    tasks = []
+    for entry in data["tasks"]:
+        if not isinstance(entry, dict) or not isinstance(entry.get("id"), str):
+            raise NeurosymError(f"{index}: every task entry needs an 'id'.")
+        task_folder = root / entry["id"]
+        missing = [f for f in TASK_FILES if not (task_folder / f).is_file()]
+        if missing:
+            raise NeurosymError(f"{task_folder}: missing {', '.join(missing)}.")
+        tasks.append(_task_from_meta(task_folder, _read_json(task_folder / "meta.json")))
+    return TaskSet(root, settings, tuple(tasks))

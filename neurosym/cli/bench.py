@@ -1,0 +1,174 @@
+"""``neurosym tasks`` and ``neurosym eval``: the planning-success benchmark (docs/benchmark.md).
+
+The simulator and the planner are imported only when one of these runs, so
+the other commands start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+from pathlib import Path
+
+from neurosym.errors import NeurosymError
+
+FAMILIES = ("shelf", "table", "drawer")
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one plan length")
+    return values
+
+
+def _names(text: str) -> tuple[str, ...]:
+    return tuple(v.strip() for v in text.split(",") if v.strip())
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    t = sub.add_parser(
+        "tasks",
+        help="make a benchmark task set in the simulator",
+        description="Make k-step tasks (scene.npz, goal.g, witness.json, meta.json per task, "
+        "tasks.json for the set): a fresh world, k random skills on different objects as a "
+        "witness, and a goal of literals they made true; every witness is replayed from the "
+        "saved files before the task is kept. The same settings give the same files; "
+        "re-running finishes an interrupted set.",
+    )
+    t.add_argument("--k", type=_ints, default=(1, 2, 3, 4), help="plan lengths, e.g. 1,2,3,4")
+    t.add_argument("--n", type=int, default=25, help="tasks per plan length")
+    t.add_argument("--env", type=_names, default=FAMILIES, help="e.g. shelf,table,drawer")
+    t.add_argument("--objects", choices=("heldout", "train"), default="heldout")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--out", required=True, help="task-set folder")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(handler=run_tasks)
+
+    e = sub.add_parser(
+        "eval",
+        help="plan and execute every task of a task set, and report success",
+        description="For each task: plan from the first observation, execute in the simulator "
+        "(with --closed-loop, replan after every step), and check the goal on full geometry. "
+        "One result file per task, so a rerun skips finished tasks; a summary JSON, a PNG "
+        "chart and a table are written at the end.",
+    )
+    e.add_argument("tasks", help="task-set folder made by 'neurosym tasks'")
+    e.add_argument("--model", help="model directory, or 'oracle' (default: the shipped model)")
+    e.add_argument("--planner", choices=("best-first", "cem", "random"), default="best-first")
+    e.add_argument(
+        "--memory",
+        choices=("on", "off"),
+        default="off",
+        help="object memory for hidden objects (closed loop only)",
+    )
+    e.add_argument("--closed-loop", action="store_true", help="replan after every step")
+    e.add_argument("--workers", type=int, default=1, help="processes (one per core)")
+    e.add_argument("--time-limit", type=float, default=10.0, help="seconds per planning call")
+    e.add_argument("--max-depth", type=int, help="steps per plan (default: 4, or the longest task)")
+    e.add_argument("--seed", type=int, default=0, help="planner seed")
+    e.add_argument(
+        "--out",
+        help="summary JSON (default: TASKS/results/CONFIG.json); per-task results "
+        "go to the folder of the same name without .json, the chart to .png",
+    )
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    e.set_defaults(handler=run_eval)
+
+
+def _bar(quiet: bool, desc: str, unit: str):
+    from tqdm import tqdm
+
+    def make(total: int, initial: int = 0):
+        return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=quiet)
+
+    return make
+
+
+def run_tasks(args: argparse.Namespace) -> int:
+    from neurosym.bench.tasks import TaskSettings, generate_tasks
+
+    settings = TaskSettings(args.k, args.n, args.env, args.objects, args.seed)
+    bar = _bar(args.quiet, "tasks", "task")(len(settings.slots()))
+
+    def progress(slots):
+        for slot in slots:
+            yield slot
+            bar.update()
+
+    try:
+        tasks = generate_tasks(args.out, settings, progress=progress)
+    finally:
+        bar.close()
+    counts = {k: sum(t.k == k for t in tasks.tasks) for k in settings.ks}
+    shown = ", ".join(f"{n} with k={k}" for k, n in counts.items())
+    print(f"{len(tasks.tasks)} tasks in {tasks.folder} ({shown}); index {tasks.folder}/tasks.json")
+    return 0
+
+
+def machine() -> str:
+    """The machine a result was measured on, for the record."""
+    return f"{os.cpu_count()} CPU cores ({platform.machine()}), Python {platform.python_version()}"
+
+
+def eval_command(tasks: Path, config) -> str:
+    """The command that reproduces a configuration's results, for the record."""
+    parts = ["neurosym eval", str(tasks), "--model", config.model or "(shipped)"]
+    parts += ["--planner", config.planner, "--memory", "on" if config.memory else "off"]
+    if config.closed_loop:
+        parts.append("--closed-loop")
+    parts += ["--time-limit", f"{config.time_limit:g}", "--max-depth", str(config.depth)]
+    parts += ["--seed", str(config.seed)]
+    return " ".join(parts)
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    from neurosym.atomic import write_text
+    from neurosym.bench.evaluate import EvalConfig, evaluate
+    from neurosym.bench.report import format_summary, plot_success, summarize
+    from neurosym.bench.tasks import load_tasks
+
+    tasks = load_tasks(args.tasks)
+    config = EvalConfig(
+        model=args.model,
+        planner=args.planner,
+        memory=args.memory == "on",
+        closed_loop=args.closed_loop,
+        time_limit=args.time_limit,
+        max_depth=args.max_depth,
+        seed=args.seed,
+    ).for_tasks(tasks)
+    out = Path(args.out) if args.out else tasks.folder / "results" / f"{config.label}.json"
+    if out.suffix != ".json":
+        raise NeurosymError(f"--out {out}: the summary is JSON; give a path ending in .json.")
+    results = evaluate(
+        tasks,
+        config,
+        out.with_suffix(""),
+        workers=args.workers,
+        progress=_bar(args.quiet, "eval", "task"),
+    )
+    summary = summarize(config.label, results)
+    record = {
+        "format": "neurosym.bench-summary/1",
+        **summary.as_json(),
+        "tasks": str(tasks.folder),
+        "task_settings": tasks.settings.as_json(),
+        "results": str(out.with_suffix("")),
+        "command": eval_command(tasks.folder, config),
+        "machine": machine(),
+        "date": datetime.date.today().isoformat(),
+    }
+    write_text(out, json.dumps(record, indent=1) + "\n")
+    plot_success([summary], out.with_suffix(".png"), title=str(tasks.folder))
+    print(format_summary(summary))
+    print(f"summary {out}, chart {out.with_suffix('.png')}")
+    return 0

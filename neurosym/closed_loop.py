@@ -1,0 +1,391 @@
+"""Closed-loop execution: observe, plan, execute one step, remember, observe again.
+
+An open-loop plan is only as good as its first observation.  A robot
+instead executes one step, looks again and replans, and the object memory
+carries what the camera lost: an object pushed behind another is still
+in the planner's scene, at the place the successor predicts.  This module
+runs that loop against any :class:`Executor` (the simulator in
+:mod:`neurosym.sim.executor`, a robot elsewhere); it never imports the
+simulator.  Every loop is bounded by a number of steps and a wall clock.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from neurosym.atomic import write_text
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain
+from neurosym.lang.goal import Goal, compile_goal
+from neurosym.memory import (
+    ObjectMemory,
+    describe_step,
+    observed_only,
+    predicted_motion,
+    save_memory,
+)
+from neurosym.plan import Plan, PlanStep, save_plan
+from neurosym.planner.export import goal_text, to_plan
+from neurosym.planner.registry import planner_class
+from neurosym.planner.search import SearchConfig
+from neurosym.planner.successor import Successor
+from neurosym.scene import Scene, save_scene
+
+REPLAN_MODES = ("each", "never")
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What the executor reports of one step: did it complete, and if not, why."""
+
+    ok: bool
+    reason: str = ""
+
+
+class Executor(Protocol):
+    """Where plan steps run: observations come from it, steps go to it."""
+
+    def observe(self) -> Scene:
+        """The current view, names stable across calls (a tracker's job)."""
+        ...
+
+    def execute(self, step: PlanStep) -> StepOutcome:
+        """Run one plan step to completion or failure."""
+        ...
+
+    def goal_holds(self, goal: Goal, domain: Domain) -> bool | None:
+        """Whether the goal holds in the world now; None where the executor cannot tell."""
+        ...
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """Budgets and policies of one closed-loop episode.
+
+    ``replan`` is ``each`` (plan again after every step, on the new view) or
+    ``never`` (plan once and run that plan's steps); ``memory`` switches the
+    object memory on, else a segment out of view is dropped from planning;
+    ``motion`` false keeps remembered segments where they were last seen
+    instead of moving them by the predicted motion (an ablation).
+    ``time_limit`` bounds the whole episode; each planning call gets at most
+    ``search.time_limit`` of what is left.
+    """
+
+    max_steps: int = 6
+    time_limit: float = 300.0
+    replan: str = "each"
+    memory: bool = True
+    motion: bool = True
+    planner: str = "best-first"
+    search: SearchConfig = field(default_factory=SearchConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int):
+            raise NeurosymError(f"max_steps must be an integer, got {self.max_steps!r}.")
+        if not 0 <= self.max_steps <= 1000:
+            raise NeurosymError(f"max_steps must be in [0, 1000], got {self.max_steps}.")
+        if not self.time_limit > 0:  # also rejects NaN
+            raise NeurosymError(f"the episode time limit must be > 0 s, got {self.time_limit!r}.")
+        if self.replan not in REPLAN_MODES:
+            raise NeurosymError(
+                f"replan must be one of {', '.join(REPLAN_MODES)}, got {self.replan!r}."
+            )
+        planner_class(self.planner)
+
+
+@dataclass(frozen=True)
+class LoopStep:
+    """One executed step: where it came from, how it went, what the memory holds after it."""
+
+    index: int
+    step: PlanStep
+    outcome: StepOutcome
+    replanned: bool
+    plan_found: bool
+    unobserved: tuple[str, ...]
+    remembered: dict[str, tuple[float, float, float]]
+    seconds: float
+
+    def as_json(self) -> dict:
+        return {
+            "index": self.index,
+            "step": self.step.as_json(),
+            "ok": self.outcome.ok,
+            "reason": self.outcome.reason,
+            "replanned": self.replanned,
+            "plan_found": self.plan_found,
+            "unobserved": list(self.unobserved),
+            "remembered": {k: [round(v, 4) for v in c] for k, c in self.remembered.items()},
+            "seconds": round(self.seconds, 3),
+        }
+
+
+@dataclass
+class Episode:
+    """The outcome of a closed-loop run: did the goal hold, why it stopped, every step."""
+
+    goal: str
+    reached: bool | None
+    reason: str
+    steps: list[LoopStep]
+    seconds: float
+    config: LoopConfig
+
+    def as_json(self) -> dict:
+        return {
+            "goal": self.goal,
+            "reached": self.reached,
+            "reason": self.reason,
+            "seconds": round(self.seconds, 3),
+            "config": {
+                "max_steps": self.config.max_steps,
+                "time_limit": self.config.time_limit,
+                "replan": self.config.replan,
+                "memory": self.config.memory,
+                "motion": self.config.motion,
+                "planner": self.config.planner,
+            },
+            "steps": [s.as_json() for s in self.steps],
+        }
+
+
+class EpisodeLog:
+    """An episode folder: per step ``step_NN/`` with the observation, the scene planned on
+    (``belief.npz``), the memory, the plan and its search tree, plus ``episode.json``.
+
+    Every file is a format another command reads: ``neurosym show`` the scenes,
+    ``neurosym tree`` the trees, ``neurosym execute`` the plans.
+    """
+
+    def __init__(self, folder: str | os.PathLike) -> None:
+        self.folder = Path(folder)
+        if self.folder.exists() and not self.folder.is_dir():
+            raise NeurosymError(f"{self.folder}: the episode log must be a folder, not a file.")
+        self.folder.mkdir(parents=True, exist_ok=True)
+
+    def step(self, k: int) -> Path:
+        return self.folder / f"step_{k:02d}"
+
+    def observation(self, k: int, scene: Scene, belief: Scene | None) -> None:
+        save_scene(scene, self.step(k) / "observation.npz")
+        if belief is not None:
+            save_scene(belief, self.step(k) / "belief.npz")
+
+    def memory(self, k: int, memory: ObjectMemory) -> None:
+        save_memory(memory, self.step(k) / "memory.npz")
+
+    def plan(self, k: int, plan: Plan, tree: dict) -> None:
+        save_plan(plan, self.step(k) / "plan.json")
+        write_text(self.step(k) / "tree.json", json.dumps(tree) + "\n")
+
+    def episode(self, episode: Episode) -> None:
+        write_text(self.folder / "episode.json", json.dumps(episode.as_json(), indent=2) + "\n")
+
+
+def movability(scene: Scene, successor: Successor) -> np.ndarray:
+    """(S,) movable flags: the scene's ``kind`` key, else the successor's prediction."""
+    movable = scene.movable()
+    return movable if movable is not None else successor.initial(scene).movable[0] >= 0.5
+
+
+def named_segments(goal: Goal) -> tuple[str, ...]:
+    """The segments a goal's literals name, in scene order."""
+    used = sorted({a for lit in goal.literals for a in lit.args})
+    return tuple(goal.names[i] for i in used)
+
+
+def require_seen(goal: Goal, memory: ObjectMemory) -> None:
+    """A goal may name unobserved segments only if the memory has seen them."""
+    unknown = [n for n in named_segments(goal) if n not in memory]
+    if unknown:
+        raise NeurosymError(
+            f"{goal.path or 'the goal'}: names {', '.join(unknown)}, which no observation has "
+            "shown yet, so there are no points to plan with; a goal may name an object out of "
+            "view only after the object memory has seen it."
+        )
+
+
+def plan_once(
+    successor: Successor,
+    scene: Scene,
+    goal: Goal,
+    domain: Domain,
+    planner: str,
+    search: SearchConfig,
+) -> tuple[Plan, dict]:
+    """Search for a plan on ``scene``; returns it and its search tree as JSON."""
+    result = planner_class(planner)(successor, scene, goal, domain, search).run()
+    result.stats["planner"] = planner
+    result.stats["successor"] = successor.name
+    plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
+    return plan, result.tree.to_json()
+
+
+def _remembered(memory: ObjectMemory | None) -> dict[str, tuple[float, float, float]]:
+    if memory is None:
+        return {}
+    out = {}
+    for name in memory.unobserved():
+        c = memory.entry(name).predicted_centre
+        out[name] = (float(c[0]), float(c[1]), float(c[2]))
+    return out
+
+
+def execute_and_remember(
+    executor: Executor,
+    step: PlanStep,
+    planning: Scene,
+    memory: ObjectMemory | None,
+    successor: Successor,
+    domain: Domain,
+    motion: bool = True,
+) -> tuple[StepOutcome, Scene]:
+    """Run one step, observe, and move what the memory lost by the step's predicted motion.
+
+    ``planning`` is the scene the step was chosen on: the successor rolls the
+    step out from there (``motion`` false: remembered segments stay put).
+    """
+    predict = memory is not None and motion
+    change = predicted_motion(successor, planning, [step], domain) if predict else {}
+    outcome = executor.execute(step)
+    after = executor.observe()
+    if memory is not None:
+        memory.update([step], change, after)
+    return outcome, after
+
+
+def run_closed_loop(
+    executor: Executor,
+    goal_source: str,
+    domain: Domain,
+    successor: Successor,
+    config: LoopConfig,
+    *,
+    goal_path: str | None = None,
+    memory: ObjectMemory | None = None,
+    log: EpisodeLog | None = None,
+    report: Callable[[str], None] | None = None,
+) -> Episode:
+    """Observe, plan, execute one step, update the memory, and again, until the goal holds.
+
+    Stops when the executor says the goal holds, when the planner finds nothing
+    to do, when the goal names a segment that is neither in view nor remembered
+    (only without memory), after ``config.max_steps`` steps or when the wall
+    clock runs out.  ``memory`` continues a memory of earlier observations
+    (with ``config.memory``; a new one otherwise).  ``report`` receives one
+    line per event.
+    """
+    say = report or (lambda _line: None)
+    start = time.perf_counter()
+    scene = executor.observe()
+    full_goal = compile_goal(
+        goal_source, scene, domain, movable=movability(scene, successor), path=goal_path
+    )
+    if not config.memory:
+        memory = None
+    elif memory is None:
+        memory = ObjectMemory()
+    if memory is not None:
+        memory.update((), {}, scene)
+        require_seen(full_goal, memory)
+    text = goal_text(full_goal)
+    steps: list[LoopStep] = []
+    pending: list[PlanStep] = []
+    planned = False
+    plan_found = False
+    reached: bool | None = None
+    reason = ""
+    halt = ""
+    for k in range(config.max_steps + 1):
+        reached = executor.goal_holds(full_goal, domain)
+        belief = memory.augment(scene) if memory is not None else scene
+        if log is not None:
+            log.observation(k, scene, belief if memory is not None else None)
+            if memory is not None:
+                log.memory(k, memory)
+        if reached:
+            reason = "the goal holds"
+            break
+        if halt:
+            reason = halt
+            break
+        if k == config.max_steps:
+            reason = f"step budget of {config.max_steps} used up"
+            break
+        left = config.time_limit - (time.perf_counter() - start)
+        if left <= 0:
+            reason = f"time limit of {config.time_limit:g} s reached"
+            break
+        planning = observed_only(belief)
+        replanned = config.replan == "each" or not planned
+        if replanned:
+            lost = [n for n in named_segments(full_goal) if n not in planning.names]
+            if lost:
+                reason = f"the goal names {', '.join(lost)}, out of view and not remembered"
+                break
+            goal = compile_goal(
+                goal_source,
+                planning,
+                domain,
+                movable=movability(planning, successor),
+                path=goal_path,
+            )
+            search = replace(config.search, time_limit=min(config.search.time_limit, left))
+            plan, tree = plan_once(successor, planning, goal, domain, config.planner, search)
+            planned, plan_found, pending = True, plan.found, list(plan.steps)
+            if log is not None:
+                log.plan(k, plan, tree)
+            verdict = "plan" if plan.found else "partial plan (goal not predicted)"
+            say(
+                f"{verdict}: {len(plan.steps)} step(s), found in "
+                f"{plan.stats.get('seconds', 0.0):.2f} s"
+            )
+        if not pending:
+            if not replanned:
+                reason = "the plan's steps are done, and the goal does not hold"
+            elif not plan_found:
+                reason = "the planner found no step to try"
+            elif reached is None:
+                reason = "the planner predicts the goal holds"
+            else:
+                reason = "the planner predicts the goal holds, but it does not"
+            break
+        step = pending.pop(0)
+        began = time.perf_counter()
+        outcome, after = execute_and_remember(
+            executor, step, planning, memory, successor, domain, config.motion
+        )
+        unobserved = after.unobserved_names
+        record = LoopStep(
+            index=k,
+            step=step,
+            outcome=outcome,
+            replanned=replanned,
+            plan_found=plan_found,
+            unobserved=unobserved,
+            remembered=_remembered(memory),
+            seconds=time.perf_counter() - began,
+        )
+        steps.append(record)
+        status = "ok" if outcome.ok else f"FAILED ({outcome.reason})"
+        say(f"step {len(steps)}: {describe_step(step)}: {status}")
+        for name, c in record.remembered.items():
+            say(f"  out of view: {name}, remembered at ({c[0]:+.3f}, {c[1]:+.3f}, {c[2]:+.3f})")
+        lost_now = [n for n in unobserved if memory is None or n not in memory]
+        if lost_now:
+            say(f"  out of view, not remembered: {', '.join(lost_now)}")
+        if not outcome.ok and config.replan == "never":
+            halt = "a step failed and replanning is off"
+        scene = after
+    episode = Episode(text, reached, reason, steps, time.perf_counter() - start, config)
+    if log is not None:
+        log.episode(episode)
+    return episode

@@ -1,0 +1,61 @@
+"""How far executed actions moved each segment, as the successor predicts it.
+
+The object memory cannot see a hidden object move; it asks the same world
+model the planner uses.  The executed steps are rolled out from the belief
+scene (what was remembered when they were chosen), one successor call per
+step, and each segment's predicted box centre after the last step minus the
+one before the first is its predicted translation.  The oracle and the
+learned successors both predict boxes, so this works for either.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain
+from neurosym.plan import PlanStep
+from neurosym.planner.actions import ActionBatch
+from neurosym.planner.successor import Successor
+from neurosym.scene import Scene
+
+
+def step_action(step: PlanStep, scene: Scene, domain: Domain) -> ActionBatch:
+    """One plan step as a batch of one action over ``scene``'s segment indices."""
+    for role, name in (("object", step.object), ("support", step.support)):
+        if name is not None and name not in scene.names:
+            raise NeurosymError(
+                f"the executed step {step.skill}({step.object}) names {role} '{name}', which the "
+                f"object memory has never observed; it knows {', '.join(scene.names) or 'nothing'}."
+            )
+    if step.skill not in domain.skills:
+        raise NeurosymError(f"the executed step uses skill {step.skill!r}, unknown to the domain.")
+    names = domain.skills[step.skill].param_names
+    params = np.array([[step.params[n] for n in names]], np.float64)
+    support = -1 if step.support is None else scene.index(step.support)
+    target = np.array([scene.index(step.object)])
+    return ActionBatch(step.skill, target, np.array([support]), params)
+
+
+def predicted_motion(
+    successor: Successor, scene: Scene, steps: Sequence[PlanStep], domain: Domain
+) -> dict[str, np.ndarray]:
+    """Predicted translation (3,) of every segment of ``scene`` over the executed ``steps``.
+
+    Segments without a predicted box (no points in ``scene``) are left out:
+    nothing is known of them to move.
+    """
+    if not steps:
+        return {}
+    start = successor.initial(scene)
+    pred = start
+    for step in steps:
+        pred = successor.successors(pred, 0, step_action(step, scene, domain))
+    change = pred.centre[0] - start.centre[0]
+    return {
+        name: change[i].astype(np.float64)
+        for i, name in enumerate(scene.names)
+        if np.isfinite(change[i]).all()
+    }

@@ -1,0 +1,108 @@
+"""Benchmark evaluation: the oracle solves the tiny set, results resume and validate."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from neurosym.bench import evaluate as evaluate_module
+from neurosym.bench.evaluate import CATEGORIES, EvalConfig, TaskResult, evaluate
+from neurosym.bench.report import plot_success, success_table, summarize, wilson
+from neurosym.cli import main
+from neurosym.errors import NeurosymError
+
+ORACLE = EvalConfig(model="oracle", planner="best-first")
+
+
+@pytest.fixture(scope="module")
+def oracle_run(tiny_tasks, tmp_path_factory) -> tuple[Path, list[TaskResult]]:
+    folder = tmp_path_factory.mktemp("results") / "oracle"
+    return folder, evaluate(tiny_tasks, ORACLE, folder)
+
+
+def test_oracle_solves_every_task_in_physics(oracle_run):
+    _, results = oracle_run
+    failed = {r.id: (r.category, r.failed_literals, r.skill_failures, r.error) for r in results}
+    assert all(r.success for r in results), {k: v for k, v in failed.items() if v[0] != "success"}
+    for r in results:
+        assert r.found and r.steps_executed == r.steps_planned >= 1
+        assert r.successor_evaluations > 0 and r.planning_seconds > 0
+        assert r.config["max_depth"] == 4  # the search default covers k <= 2
+
+
+def test_result_files_validate(oracle_run, tiny_tasks):
+    folder, results = oracle_run
+    assert sorted(p.name for p in folder.iterdir()) == [f"{t.id}.json" for t in tiny_tasks.tasks]
+    for r in results:
+        data = json.loads((folder / f"{r.id}.json").read_text())
+        again = TaskResult.from_json(data, r.id)
+        assert again == r and again.category in CATEGORIES
+        assert again.fingerprint == tiny_tasks.tasks[int(r.id[-4:]) - 1].fingerprint()
+    bad = {**results[0].as_json(), "category": "no_plan"}  # success=True contradicts it
+    with pytest.raises(NeurosymError, match="inconsistent category"):
+        TaskResult.from_json(bad, "bad.json")
+
+
+def test_rerun_skips_finished_tasks(oracle_run, tiny_tasks, monkeypatch):
+    folder, results = oracle_run
+    ran = []
+    real = evaluate_module.run_task
+
+    def counting(task, *args):
+        ran.append(task.id)
+        return real(task, *args)
+
+    monkeypatch.setattr(evaluate_module, "run_task", counting)
+    assert evaluate(tiny_tasks, ORACLE, folder) == results and ran == []
+    (folder / "task_0002.json").unlink()
+    again = evaluate(tiny_tasks, ORACLE, folder)
+    assert ran == ["task_0002"] and [r.id for r in again] == [r.id for r in results]
+    with pytest.raises(NeurosymError, match="another configuration"):
+        evaluate(tiny_tasks, EvalConfig(model="oracle", planner="random"), folder)
+
+
+def test_cli_eval_writes_summary_chart_and_reuses_results(oracle_run, tiny_tasks, capsys):
+    folder, _ = oracle_run
+    out = folder.with_suffix(".json")
+    assert main(["eval", str(tiny_tasks.folder), "--model", "oracle", "--out", str(out)]) == 0
+    summary = json.loads(out.read_text())
+    assert summary["by_k"]["1"]["rate"] == 1.0 and summary["by_k"]["2"]["n"] == 3
+    assert summary["categories"]["success"] == 6
+    assert summary["command"].startswith(f"neurosym eval {tiny_tasks.folder} --model oracle")
+    assert out.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "6/6 tasks solved" in capsys.readouterr().out
+
+
+def test_memory_is_for_the_closed_loop(tiny_tasks, capsys):
+    with pytest.raises(NeurosymError, match="needs --closed-loop"):
+        EvalConfig(model="oracle", memory=True)
+    assert main(["eval", str(tiny_tasks.folder), "--model", "oracle", "--memory", "on"]) == 2
+    assert "needs --closed-loop" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("memory", [False, True])
+def test_closed_loop_oracle_solves_one_task(tiny_tasks, tmp_path, memory):
+    one = type(tiny_tasks)(tiny_tasks.folder, tiny_tasks.settings, tiny_tasks.tasks[3:4])
+    config = EvalConfig(model="oracle", closed_loop=True, memory=memory)
+    (result,) = evaluate(one, config, tmp_path)
+    assert result.success, (result.category, result.failed_literals, result.error)
+    assert result.plans == result.steps_executed + 1  # one plan per step, one that finds it done
+
+
+def test_wilson_interval():
+    assert wilson(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson(0, 0) == (0.0, 1.0)
+
+
+def test_table_and_chart(oracle_run, tmp_path):
+    _, results = oracle_run
+    summary = summarize("oracle", results)
+    table = success_table([summary])
+    assert table.splitlines()[0] == "| configuration | 1 step | 2 steps | all |"
+    assert "| oracle | 1.00 [0.44, 1.00] | 1.00 [0.44, 1.00] | 1.00 [0.61, 1.00] |" in table
+    plot_success([summary, summary], tmp_path / "chart.png")
+    assert (tmp_path / "chart.png").stat().st_size > 1000

@@ -1,0 +1,128 @@
+"""Benchmark task generation: deterministic, and every goal needs all k witness steps."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from benchkit import TINY
+
+from neurosym.bench.tasks import TaskSettings, generate_tasks, load_tasks
+from neurosym.cli import main
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import default_domain
+from neurosym.lang.goal import load_goal
+from neurosym.plan import Plan, load_plan
+from neurosym.scene import load_scene, scene_arrays
+from neurosym.sim.execute import execute_plan, goal_achieved
+
+
+def test_index_and_files_describe_each_task(tiny_tasks):
+    index = json.loads((tiny_tasks.folder / "tasks.json").read_text())
+    assert index["settings"] == TINY.as_json()
+    assert [t["id"] for t in index["tasks"]] == [f"task_{i:04d}" for i in range(1, 7)]
+    assert [(t.k, t.env) for t in tiny_tasks.tasks] == [
+        (k, env) for k in (1, 2) for env in ("shelf", "table", "drawer")
+    ]
+    domain = default_domain()
+    for task in tiny_tasks.tasks:
+        meta = json.loads((task.folder / "meta.json").read_text())
+        assert (meta["k"], meta["env"], meta["split"]) == (task.k, task.env, "heldout")
+        scene = load_scene(task.scene_path)
+        goal = load_goal(task.goal_path, scene, domain)
+        assert len(goal.literals) == task.k == len(meta["literals"])
+        witness = load_plan(str(task.witness_path), domain, scene.names)
+        moved = [s.object for s in witness.steps]
+        assert moved == meta["moved"] and len(set(moved)) == task.k
+        # one literal per step, about the object that step moved, whose goal segments are in view
+        for lit, obj in zip(meta["literals"], moved, strict=True):
+            assert lit.split("(")[1].startswith(obj + ",")
+        for lit in goal.literals:
+            assert all(scene.observed[i] for i in lit.args)
+
+
+def test_goal_needs_every_witness_step(tiny_tasks):
+    """False at the start; the last literal false after steps 0..k-1 and true after step k."""
+    domain = default_domain()
+    for task in tiny_tasks.tasks:
+        scene = load_scene(task.scene_path)
+        goal = load_goal(task.goal_path, scene, domain)
+        witness = load_plan(str(task.witness_path), domain, scene.names)
+        for j in range(task.k + 1):
+            execution = execute_plan(scene, Plan(witness.goal, True, witness.steps[:j]))
+            assert execution.completed
+            holds, truth = goal_achieved(goal, domain, execution.after)
+            if j == 0:
+                assert not truth.any(), task.id
+            assert holds == (j == task.k), task.id
+            assert truth[-1] == (j == task.k), task.id
+
+
+def _snapshot(folder: Path) -> dict:
+    out = {}
+    for task in sorted(p for p in folder.iterdir() if p.name.startswith("task_")):
+        arrays = scene_arrays(load_scene(task / "scene.npz"))
+        out[task.name] = (
+            {k: np.asarray(v).tolist() for k, v in arrays.items()},
+            *((task / f).read_text() for f in ("goal.g", "witness.json", "meta.json")),
+        )
+    return out
+
+
+def test_same_settings_make_the_same_tasks(tiny_tasks, tmp_path):
+    settings = TaskSettings(ks=(2,), n=1, envs=("shelf",), split="heldout", seed=0)
+    generate_tasks(tmp_path / "a", settings)
+    generate_tasks(tmp_path / "b", settings)
+    first, second = _snapshot(tmp_path / "a"), _snapshot(tmp_path / "b")
+    assert first == second and list(first) == ["task_0001"]
+    # a task depends on (seed, k, index), not on the rest of the set: it is task_0004 of TINY
+    small = json.loads(first["task_0001"][3])
+    big = json.loads((tiny_tasks.folder / "task_0004" / "meta.json").read_text())
+    assert (small["seed"], small["literals"]) == (big["seed"], big["literals"])
+
+
+def test_rerun_keeps_finished_tasks_and_refuses_another_set(tiny_tasks):
+    stamps = {t.id: os.stat(t.folder / "meta.json").st_mtime_ns for t in tiny_tasks.tasks}
+    again = generate_tasks(tiny_tasks.folder, TINY)
+    assert [t.id for t in again.tasks] == list(stamps)
+    assert {t.id: os.stat(t.folder / "meta.json").st_mtime_ns for t in again.tasks} == stamps
+    other = TaskSettings(ks=(1, 2), n=3, envs=TINY.envs, split="heldout", seed=1)
+    with pytest.raises(NeurosymError, match="another task set"):
+        generate_tasks(tiny_tasks.folder, other)
+    assert load_tasks(tiny_tasks.folder).tasks == again.tasks
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"ks": (0,)}, "plan lengths must be integers from 1"),
+        ({"ks": (7,)}, "plan lengths must be integers from 1"),
+        ({"ks": (1, 1)}, "listed twice"),
+        ({"n": 0}, "tasks per plan length"),
+        ({"envs": ("kitchen",)}, "unknown environment"),
+        ({"split": "all"}, "unknown object split"),
+        ({"seed": -1}, "seed must be"),
+    ],
+)
+def test_bad_settings_are_one_readable_error(kwargs, message):
+    base = {"ks": (1,), "n": 1, "envs": ("shelf",), "split": "heldout", "seed": 0}
+    with pytest.raises(NeurosymError, match=message):
+        TaskSettings(**{**base, **kwargs})
+
+
+def test_cli_reports_bad_input_with_exit_2(tmp_path, capsys):
+    assert main(["tasks", "--k", "9", "--n", "1", "--out", str(tmp_path / "t")]) == 2
+    assert "plan lengths must be integers from 1 to 6" in capsys.readouterr().err
+    assert main(["eval", str(tmp_path / "nothing"), "--model", "oracle"]) == 2
+    assert "no tasks.json" in capsys.readouterr().err
+
+
+def test_missing_task_files_are_reported(tiny_tasks, tmp_path):
+    broken = tmp_path / "set"
+    broken.mkdir()
+    (broken / "tasks.json").write_text((tiny_tasks.folder / "tasks.json").read_text())
+    with pytest.raises(NeurosymError, match="missing scene.npz"):
+        load_tasks(broken)

@@ -1,0 +1,434 @@
+"""The object memory: update rules, augmented scenes, files, predicted motion, closed loop.
+
+Scenes are hand-made boxes (corners plus face points, so each segment's box
+is exactly the one written here) on a table, in metres and the world frame.
+The closed-loop tests run the shipped occlusion example in the simulator,
+where the plan's first step hides ``red_box`` and the second needs it.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neurosym.cli import main
+from neurosym.closed_loop import LoopConfig, require_seen, run_closed_loop
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import default_domain
+from neurosym.lang.goal import compile_goal
+from neurosym.memory import (
+    MemoryFileError,
+    ObjectMemory,
+    load_memory,
+    observed_only,
+    predicted_motion,
+    save_memory,
+)
+from neurosym.memory.files import memory_arrays
+from neurosym.plan import PlanStep
+from neurosym.planner.registry import make_successor
+from neurosym.scene import Scene, load_scene, save_scene, scene_arrays, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "occlusion"
+TABLE = ((-0.4, 0.3, 0.0), (0.4, 0.9, 0.4))
+BOXES = {
+    "red_box": ((0.0, 0.5, 0.4), (0.05, 0.55, 0.45)),
+    "blue_box": ((-0.2, 0.5, 0.4), (-0.14, 0.56, 0.46)),
+}
+
+
+def box_points(lo, hi, n: int = 40, seed: int = 0) -> np.ndarray:
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    rng = np.random.default_rng(seed)
+    corners = np.array([[(lo, hi)[b >> k & 1][k] for k in range(3)] for b in range(8)])
+    faces = rng.uniform(lo, hi, size=(n, 3))
+    axis = rng.integers(0, 3, size=n)
+    faces[np.arange(n), axis] = np.where(rng.random(n) < 0.5, lo[axis], hi[axis])
+    return np.concatenate([corners, faces]).astype(np.float32)
+
+
+def make_scene(
+    boxes: dict | None = None, hidden: tuple[str, ...] = (), extra_names: tuple[str, ...] = ()
+) -> Scene:
+    """The table and ``boxes`` (default BOXES); ``hidden`` are listed without points."""
+    boxes = BOXES if boxes is None else boxes
+    names = ("table", *boxes, *extra_names)
+    points, segment = [], []
+    for i, name in enumerate(names):
+        if name in hidden or name in extra_names:
+            continue
+        lo, hi = TABLE if name == "table" else boxes[name]
+        pts = box_points(lo, hi, seed=i)
+        points.append(pts)
+        segment.append(np.full(len(pts), i, np.int32))
+    pts = np.concatenate(points)
+    return Scene(
+        points=pts,
+        segment=np.concatenate(segment),
+        names=names,
+        rgb=np.full(pts.shape, 200, np.uint8),
+        kind=tuple("environment" if n == "table" else "object" for n in names),
+        types=tuple("support" if n == "table" else "box" for n in names),
+    )
+
+
+def step(obj: str = "red_box", dx: float = 0.1, dy: float = 0.0) -> PlanStep:
+    return PlanStep("push", obj, {"dx": dx, "dy": dy})
+
+
+def centre_of(scene: Scene, name: str) -> np.ndarray:
+    return scene.boxes().centre[scene.index(name)]
+
+
+def test_memory_and_loop_do_not_import_the_simulator() -> None:
+    code = (
+        "import sys, neurosym.memory, neurosym.closed_loop, neurosym.cli.episode; "
+        "sys.exit('pybullet' in sys.modules)"
+    )
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+# -- update rules ------------------------------------------------------------
+
+
+def test_seen_objects_are_remembered_with_their_pose() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    assert memory.names == ("table", "red_box", "blue_box")
+    red = memory.entry("red_box")
+    np.testing.assert_allclose(red.centre, [0.025, 0.525, 0.425], atol=1e-6)
+    assert red.kind == "object" and red.type == "box" and red.last_seen == 1
+    assert memory.unobserved() == ()
+
+
+def test_vanished_object_keeps_its_points_moved_by_the_predicted_motion() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    first = memory.entry("red_box").points.copy()
+    memory.update([step()], {"red_box": np.array([0.1, 0.0, 0.0])}, make_scene(hidden=("red_box",)))
+    memory.update([step(dy=0.05)], {"red_box": [0.0, 0.05, 0.0]}, make_scene(hidden=("red_box",)))
+    red = memory.entry("red_box")
+    assert memory.unobserved() == ("red_box",)
+    np.testing.assert_array_equal(red.points, first)  # the last observed points, unchanged
+    np.testing.assert_allclose(red.motion, [0.1, 0.05, 0.0])
+    np.testing.assert_allclose(red.predicted_centre, [0.125, 0.575, 0.425], atol=1e-6)
+    assert len(red.missed) == 2 and red.missed[0].startswith("push(red_box")
+    assert red.last_seen == 1 and memory.step == 3
+
+
+def test_reappeared_object_is_refreshed_and_its_motion_reset() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    memory.update([step()], {"red_box": [0.1, 0.0, 0.0]}, make_scene(hidden=("red_box",)))
+    moved = dict(BOXES, red_box=((0.2, 0.6, 0.4), (0.25, 0.65, 0.45)))
+    memory.update((), {"red_box": [5.0, 5.0, 5.0]}, make_scene(moved))
+    red = memory.entry("red_box")
+    np.testing.assert_allclose(red.predicted_centre, [0.225, 0.625, 0.425], atol=1e-6)
+    np.testing.assert_array_equal(red.motion, np.zeros(3))
+    assert red.missed == () and red.last_seen == 3
+
+
+def test_renamed_away_object_is_dropped() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    renamed = {"red_box_2" if k == "red_box" else k: v for k, v in BOXES.items()}
+    memory.update([step()], {"red_box": [0.1, 0.0, 0.0]}, make_scene(renamed))
+    assert "red_box" not in memory and "red_box_2" in memory
+    assert memory.names == ("table", "blue_box", "red_box_2")
+
+
+def test_never_seen_object_cannot_be_named() -> None:
+    memory = ObjectMemory()
+    scene = make_scene(extra_names=("ghost",))
+    memory.update((), {}, scene)
+    assert "ghost" not in memory
+    with pytest.raises(NeurosymError, match="never observed 'ghost'"):
+        memory.entry("ghost")
+    augmented = memory.augment(scene)
+    assert augmented.unobserved_names == ("ghost",)
+    goal = compile_goal("on(ghost, table)", augmented, default_domain())
+    with pytest.raises(NeurosymError, match="ghost, which no observation has shown"):
+        require_seen(goal, memory)
+    assert observed_only(augmented).names == ("table", "red_box", "blue_box")
+
+
+def test_bad_pose_change_is_refused() -> None:
+    memory = ObjectMemory()
+    with pytest.raises(NeurosymError, match="pose change of 'red_box' must be 3 finite"):
+        memory.update((), {"red_box": [0.1, np.nan, 0.0]}, make_scene())
+
+
+# -- augmented scenes --------------------------------------------------------
+
+
+def test_augment_inserts_the_moved_points_of_unobserved_objects() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    view = make_scene(hidden=("red_box",))
+    memory.update([step()], {"red_box": [0.1, 0.02, 0.0]}, view)
+    augmented = memory.augment(view)
+    assert augmented.names == view.names and augmented.observed.all()
+    np.testing.assert_allclose(centre_of(augmented, "red_box"), [0.125, 0.545, 0.425], atol=1e-6)
+    np.testing.assert_allclose(centre_of(augmented, "blue_box"), centre_of(view, "blue_box"))
+    assert list(augmented.extra["remembered"]) == ["red_box"]
+    assert augmented.kind == view.kind and augmented.rgb.shape == augmented.points.shape
+    validate(scene_arrays(augmented))  # an ordinary, valid scene
+
+
+def test_augment_appends_objects_the_scene_does_not_list() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    short = make_scene({"blue_box": BOXES["blue_box"]})
+    augmented = memory.augment(short)
+    assert augmented.names == ("table", "blue_box", "red_box")
+    assert augmented.kind[-1] == "object" and augmented.types[-1] == "box"
+    np.testing.assert_allclose(centre_of(augmented, "red_box"), [0.025, 0.525, 0.425], atol=1e-6)
+
+
+def test_belief_holds_every_remembered_segment_where_it_is_believed() -> None:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    memory.update([step()], {"red_box": [0.1, 0.0, 0.0]}, make_scene(hidden=("red_box",)))
+    belief = memory.belief()
+    assert belief.names == ("table", "red_box", "blue_box") and belief.observed.all()
+    np.testing.assert_allclose(centre_of(belief, "red_box"), [0.125, 0.525, 0.425], atol=1e-6)
+    assert "remembered" not in belief.extra
+
+
+# -- predicted motion --------------------------------------------------------
+
+
+def test_predicted_motion_is_the_successors_centre_change() -> None:
+    domain = default_domain()
+    motion = predicted_motion(
+        make_successor("oracle", domain), make_scene(), [step(dx=0.1, dy=0.05)], domain
+    )
+    np.testing.assert_allclose(motion["red_box"], [0.1, 0.05, 0.0], atol=1e-9)
+    np.testing.assert_allclose(motion["blue_box"], np.zeros(3))
+    assert predicted_motion(make_successor("oracle", domain), make_scene(), [], domain) == {}
+
+
+def test_predicted_motion_rejects_a_step_on_an_unknown_object() -> None:
+    domain = default_domain()
+    with pytest.raises(NeurosymError, match="'ghost'"):
+        predicted_motion(make_successor("oracle", domain), make_scene(), [step("ghost")], domain)
+
+
+# -- files -------------------------------------------------------------------
+
+
+def remembering_memory() -> ObjectMemory:
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    memory.update([step()], {"red_box": [0.1, 0.0, 0.0]}, make_scene(hidden=("red_box",)))
+    return memory
+
+
+def test_memory_file_round_trip(tmp_path: Path) -> None:
+    memory = remembering_memory()
+    path = tmp_path / "memory.npz"
+    save_memory(memory, path)
+    again = load_memory(path)
+    assert again.names == memory.names and again.step == memory.step
+    assert again.order == memory.order and again.last_input == memory.last_input
+    for name in memory.names:
+        a, b = memory.entry(name), again.entry(name)
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_array_equal(a.rgb, b.rgb)
+        np.testing.assert_array_equal(a.motion, b.motion)
+        assert (a.kind, a.type, a.last_seen, a.missed) == (b.kind, b.type, b.last_seen, b.missed)
+    np.testing.assert_array_equal(again.belief().points, memory.belief().points)
+    empty = tmp_path / "empty.npz"
+    save_memory(ObjectMemory(), empty)
+    assert len(load_memory(empty)) == 0
+
+
+def _damaged(tmp_path: Path, **changes) -> Path:
+    arrays = memory_arrays(remembering_memory())
+    for key, value in changes.items():
+        if value is None:
+            del arrays[key]
+        else:
+            arrays[key] = value
+    path = tmp_path / "bad.npz"
+    np.savez(path, **arrays)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"points": None}, "key 'points' is missing"),
+        ({"format": np.array("other/1")}, "expected 'neurosym.memory/1'"),
+        ({"motion": np.zeros((3, 2))}, "key 'motion' must have shape"),
+        ({"centre": np.full((3, 3), np.nan)}, "key 'centre' holds NaN"),
+        ({"segment": np.zeros(3, np.int32)}, "one row per point"),
+        ({"names": np.array(["table", "table", "x"])}, "lists a segment twice"),
+        ({"names": np.array(["table", "red box", "x"])}, "not a segment name"),
+        ({"last_seen": np.array([1, 9, 1])}, "0 <= last_seen <= step"),
+        ({"kind": np.array(["object", "furniture", ""])}, "expected object, environment"),
+        ({"step": np.array(1.5)}, "key 'step' must be a 0-D array of dtype kind 'i'"),
+    ],
+)
+def test_damaged_memory_files_are_refused(tmp_path: Path, changes: dict, message: str) -> None:
+    path = _damaged(tmp_path, **changes)
+    with pytest.raises(MemoryFileError, match=message) as info:
+        load_memory(path)
+    text = str(info.value)
+    assert text.startswith(str(path)) and "\n" not in text and "neurosym.memory/1" in text
+
+
+def test_unreadable_memory_files_are_refused(tmp_path: Path) -> None:
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip at all")
+    with pytest.raises(MemoryFileError, match="not an .npz without pickled objects"):
+        load_memory(junk)
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, format=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(MemoryFileError, match="pickled"):
+        load_memory(pickled)
+    with pytest.raises(MemoryFileError, match="cannot read the memory file"):
+        load_memory(tmp_path / "missing.npz")
+    single = tmp_path / "single.npy"
+    np.save(single, np.zeros(3))
+    with pytest.raises(MemoryFileError, match="single .npy array"):
+        load_memory(single)
+
+
+# -- closed loop in the simulator ------------------------------------------------
+
+
+def example_episode(memory: bool):
+    from neurosym.sim.executor import SimExecutor
+
+    domain = default_domain()
+    scene = load_scene(EXAMPLE / "scene.npz")
+    goal = (EXAMPLE / "goal.g").read_text()
+    config = LoopConfig(max_steps=4, time_limit=60.0, memory=memory)
+    with SimExecutor.from_scene(scene) as executor:
+        return run_closed_loop(executor, goal, domain, make_successor("oracle", domain), config)
+
+
+def test_closed_loop_needs_the_memory_when_the_plan_hides_an_object() -> None:
+    start = time.perf_counter()
+    with_memory = example_episode(memory=True)
+    assert with_memory.reached and len(with_memory.steps) == 2
+    assert "red_box" in with_memory.steps[0].unobserved
+    assert "red_box" in with_memory.steps[0].remembered
+    without = example_episode(memory=False)
+    assert not without.reached and "red_box" in without.reason
+    assert time.perf_counter() - start < 20
+
+
+def test_run_command_exit_codes_and_episode_log(tmp_path: Path, capsys) -> None:
+    scene, goal = str(EXAMPLE / "scene.npz"), str(EXAMPLE / "goal.g")
+    log = tmp_path / "episode"
+    assert main(["run", scene, goal, "--model", "oracle", "--log", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert "out of view: red_box, remembered at" in out and "REACHED" in out
+    record = json.loads((log / "episode.json").read_text())
+    assert record["reached"] and len(record["steps"]) == 2
+    for name in ("observation.npz", "belief.npz", "memory.npz", "plan.json", "tree.json"):
+        assert (log / "step_00" / name).is_file()
+    assert load_memory(log / "step_01" / "memory.npz").unobserved() == ("red_box",)
+    assert main(["tree", str(log / "step_01" / "tree.json")]) == 0
+    picture = tmp_path / "belief.png"
+    assert main(["show", str(log / "step_01" / "belief.npz"), "--out", str(picture)]) == 0
+    assert picture.stat().st_size > 0
+    assert main(["run", scene, goal, "--model", "oracle", "--memory", "off"]) == 1
+    assert "NOT reached" in capsys.readouterr().out
+
+
+def test_run_command_bad_input_exits_2(tmp_path: Path, capsys) -> None:
+    goal = str(EXAMPLE / "goal.g")
+    handmade = tmp_path / "handmade.npz"
+    save_scene(make_scene(), handmade)
+    assert main(["run", str(handmade), goal, "--model", "oracle"]) == 2
+    assert "no 'sim' key" in capsys.readouterr().err
+    scene = str(EXAMPLE / "scene.npz")
+    assert main(["run", scene, str(tmp_path / "none.g"), "--model", "oracle"]) == 2
+    assert main(["run", scene, goal, "--model", "oracle", "--max-steps", "-1"]) == 2
+    assert "max_steps" in capsys.readouterr().err
+    ghost = tmp_path / "ghost.g"
+    ghost.write_text("on(ghost, table)\n")
+    assert main(["run", scene, str(ghost), "--model", "oracle"]) == 2
+
+
+def test_solve_with_memory_across_executed_steps(tmp_path: Path, capsys) -> None:
+    memory, plan = tmp_path / "memory.npz", tmp_path / "plan.json"
+    scene, goal = str(EXAMPLE / "scene.npz"), str(EXAMPLE / "goal.g")
+    common = ["--model", "oracle", "--memory", str(memory)]
+    assert main(["solve", scene, goal, *common, "--out", str(plan)]) == 0
+    assert json.loads(plan.read_text())["steps"][0]["object"] == "red_box"
+    after = tmp_path / "after.npz"
+    assert main(["execute", scene, f"{plan}:1", "--out", str(after)]) == 0
+    assert "red_box" in load_scene(after).unobserved_names
+    again = ["solve", str(after), goal, *common, "--executed", f"{plan}:1", "--execute"]
+    assert main(again) == 0
+    assert "goal achieved in simulation" in capsys.readouterr().out
+    assert load_memory(memory).unobserved() == ("red_box",)
+    assert main(again) == 0  # the same input again is not applied twice
+    assert "not applied again" in capsys.readouterr().err
+    memory.write_bytes(b"garbage")
+    assert main(["solve", str(after), goal, *common]) == 2
+    assert f"{memory}: it is not an .npz" in capsys.readouterr().err
+    assert main(["solve", str(after), goal, "--model", "oracle", "--executed", str(plan)]) == 2
+
+
+def test_closed_loop_budgets_and_open_loop_mode(capsys) -> None:
+    scene, goal = str(EXAMPLE / "scene.npz"), str(EXAMPLE / "goal.g")
+    oracle = ["--model", "oracle"]
+    assert main(["run", scene, goal, *oracle, "--max-steps", "1"]) == 1
+    assert "step budget of 1 used up" in capsys.readouterr().out
+    # Without replanning the first plan runs blind: it needs no memory.
+    assert main(["run", scene, goal, *oracle, "--memory", "off", "--replan", "never"]) == 0
+    domain = default_domain()
+    from neurosym.sim.executor import SimExecutor
+
+    config = LoopConfig(time_limit=1e-9)
+    with SimExecutor.from_scene(load_scene(scene)) as executor:
+        goal_text = (EXAMPLE / "goal.g").read_text()
+        episode = run_closed_loop(
+            executor, goal_text, domain, make_successor("oracle", domain), config
+        )
+    assert not episode.reached and episode.steps == [] and "time limit" in episode.reason
+
+
+def test_loop_config_refuses_unusable_settings() -> None:
+    for bad in (
+        {"max_steps": -1},
+        {"max_steps": 2.5},
+        {"time_limit": float("nan")},
+        {"replan": "sometimes"},
+        {"planner": "magic"},
+    ):
+        with pytest.raises(NeurosymError):
+            LoopConfig(**bad)
+
+
+def test_occlusion_benchmark_compares_memory_with_none() -> None:
+    from neurosym.sim.occlusion import (
+        evaluate_memory,
+        memory_conditions,
+        occlusion_tasks,
+        results_table,
+    )
+
+    domain = default_domain()
+    tasks = occlusion_tasks(2, seed=0, families=("table",), domain=domain)
+    assert [t.category for t in tasks] == ["support", "relation"]
+    for task in tasks:
+        assert task.split == "heldout" and task.hidden in task.goal and 2 <= len(task.witness) <= 3
+    config = LoopConfig(max_steps=3)
+    conditions = memory_conditions(config)
+    results = evaluate_memory(tasks, make_successor("oracle", domain), domain, conditions)
+    assert all(r.reached for r in results if r.condition == "memory")
+    assert not any(r.reached for r in results if r.condition == "no memory")
+    assert "| memory | 1/1 (100%) | 1/1 (100%) | 2/2 (100%) | 2/2 (100%)" in results_table(results)
