@@ -32,6 +32,22 @@ def evaluate(
     return check_goal(scene, compiled, domain, grounding, model)
 
 
+def _expect(
+    holds: bool,
+    scene: Scene | str | os.PathLike,
+    goal: str,
+    domain: Domain | None,
+    grounding: str,
+    model: str | None,
+) -> CheckResult:
+    result = evaluate(scene, goal, domain, grounding, model)
+    if result.holds != holds:
+        table = format_table(result, probabilities=grounding == "model")
+        wanted = "to hold" if holds else "not to hold"
+        raise AssertionError(f"expected {goal!r} {wanted} ({grounding} grounding):\n{table}")
+    return result
+
+
 def assert_holds(
     scene: Scene | str | os.PathLike,
     goal: str,
@@ -40,11 +56,7 @@ def assert_holds(
     model: str | None = None,
 ) -> CheckResult:
     """Fail unless ``goal`` holds on ``scene``; returns the rows for further checks."""
-    result = evaluate(scene, goal, domain, grounding, model)
-    if not result.holds:
-        table = format_table(result, probabilities=grounding == "model")
-        raise AssertionError(f"expected {goal!r} to hold ({grounding} grounding):\n{table}")
-    return result
+    return _expect(True, scene, goal, domain, grounding, model)
 
 
 def assert_fails(
@@ -55,8 +67,4 @@ def assert_fails(
     model: str | None = None,
 ) -> CheckResult:
     """Fail if ``goal`` holds on ``scene`` (for negative predicate tests)."""
-    result = evaluate(scene, goal, domain, grounding, model)
-    if result.holds:
-        table = format_table(result, probabilities=grounding == "model")
-        raise AssertionError(f"expected {goal!r} not to hold ({grounding} grounding):\n{table}")
-    return result
+    return _expect(False, scene, goal, domain, grounding, model)

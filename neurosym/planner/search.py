@@ -12,6 +12,7 @@ and the same seed gives the same plan.
 from __future__ import annotations
 
 import heapq
+from abc import ABC, abstractmethod
 import time
 from dataclasses import dataclass
 
@@ -117,7 +118,7 @@ def goal_references(goal: Goal, target: int) -> list[int]:
     return sorted(refs)
 
 
-class Planner:
+class Planner(ABC):
     """What every planner holds: the problem, its budget, a seeded generator and a tree.
 
     One instance plans one goal on one scene; ``run()`` returns the result.
@@ -143,8 +144,9 @@ class Planner:
             {name: skill.param_names for name, skill in domain.skills.items()},
         )
 
+    @abstractmethod
     def run(self) -> SearchResult:
-        raise NotImplementedError
+        """Plan within the budget; the best partial plan when it runs out."""
 
 
 class BestFirstSearch(Planner):
