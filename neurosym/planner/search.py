@@ -12,8 +12,8 @@ and the same seed gives the same plan.
 from __future__ import annotations
 
 import heapq
-from abc import ABC, abstractmethod
 import time
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
