@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import platform
 import sys
@@ -30,6 +29,8 @@ from pathlib import Path
 from neurosym.bench.evaluate import EvalConfig, evaluate
 from neurosym.bench.report import Summary, detail_table, plot_success, success_table, summarize
 from neurosym.bench.tasks import TaskSettings, generate_tasks
+from neurosym.errors import NeurosymError
+from neurosym.model.checkpoint import read_checkpoint_config
 from neurosym.resources import default_model_dir
 
 HERE = Path(__file__).resolve().parent
@@ -57,9 +58,9 @@ def model_problem(path: Path, arch: str) -> str | None:
     if not config.is_file():
         return f"no model at {path} (no config.json)"
     try:
-        found = json.loads(config.read_text(encoding="utf-8")).get("arch", "erdt")
-    except (OSError, json.JSONDecodeError) as exc:
-        return f"{config} cannot be read ({exc})"
+        found = read_checkpoint_config(path)[0].arch
+    except NeurosymError as exc:
+        return str(exc)
     if found != arch:
         return f"{path} is an {found!r} model, not {arch!r}"
     return None

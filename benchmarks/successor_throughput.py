@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from neurosym.model import ModelConfig, build_model, encode_input, parameter_count
+from neurosym.model.checkpoint import load_model
 from neurosym.model.data import ModelInput
 
 
@@ -54,12 +55,20 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--seconds", type=float, default=1.0, help="per timed run")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--model", help="a trained model directory (e.g. neurosym/models/default) instead of "
+        "a freshly initialised model of --arch's default size",
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
 
-    config = ModelConfig(arch=args.arch)
-    model = build_model(config).eval()
+    if args.model:
+        model = load_model(args.model).eval()
+        config = model.config
+    else:
+        config = ModelConfig(arch=args.arch)
+        model = build_model(config).eval()
     scene = synthetic_scene(args.segments, config.points_per_segment)
     state = encode_input(model, scene)
     b, skill = args.batch, "pick_place"

@@ -43,6 +43,9 @@ class ChoiceGenerator:
         # A segment without points has no extent to aim at or to move: acting on it
         # needs the object memory to put its remembered points back into the scene.
         self.present = scene.observed
+        # Objects carry others only where the goal asks for it: a stack on a can
+        # the goal does not mention is a fragile detour, not a plan.
+        self.goal_objects = {a for lit in goal.literals for a in lit.args}
 
     def _role(self, skill: Skill, role: str):
         return next((a for a in skill.arguments if a.role == role), None)
@@ -55,7 +58,11 @@ class ChoiceGenerator:
         """
         names = self.scene.names
         targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5 and self.present[i]]
-        supports = [s for s in range(len(names)) if self.present[s]]
+        supports = [
+            s
+            for s in range(len(names))
+            if self.present[s] and (movable_probs[s] < 0.5 or s in self.goal_objects)
+        ]
         if focus is not None:
             targets = [i for i in targets if i in focus]
         out = []

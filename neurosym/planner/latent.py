@@ -18,6 +18,7 @@ from neurosym.lang.domain import Domain
 from neurosym.model.checkpoint import load_model
 from neurosym.model.inference import LatentState, encode_scene
 from neurosym.planner.actions import ActionBatch
+from neurosym.planner.oracle import collides
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
 from neurosym.resources import default_model_dir
 from neurosym.scene import Scene
@@ -98,7 +99,29 @@ class LatentSuccessor:
             nxt = self.state.successors(
                 actions.skill, latents, actions.target, actions.support, actions.params
             )
-            return self._predict(nxt)
+            pred = self._predict(nxt)
+            if actions.skill == "pick_place":
+                pred.valid = self._free(parent, rows.numpy(), actions)
+            return pred
+
+    def _free(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> np.ndarray:
+        """(B,) false where the released object's box would overlap another segment's.
+
+        The model predicts what a placement does, not whether the gripper can get
+        there; a placement into occupied space fails in physics whatever the model
+        says, so the boxes' geometry rules it out first.
+        """
+        walls = ~(self.known_movable.astype(bool)) if self.known_movable is not None else None
+        free = np.ones(len(actions), bool)
+        for i in range(len(actions)):
+            lo, hi = parent.lo[rows[i]].copy(), parent.hi[rows[i]].copy()
+            o = int(actions.target[i])
+            size = hi[o] - lo[o]
+            x, y, z = (float(v) for v in actions.params[i][:3])
+            lo[o] = (x - size[0] / 2, y - size[1] / 2, z)
+            hi[o] = (x + size[0] / 2, y + size[1] / 2, z + size[2])
+            free[i] = not collides(lo, hi, o, walls)
+        return free
 
 
 def model_probabilities(
