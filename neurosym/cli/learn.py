@@ -26,8 +26,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--lr", type=float, default=1e-3)
     t.add_argument("--patience", type=int, default=5, help="epochs without improvement")
     t.add_argument("--threads", type=int, default=None, help="torch threads (default: cores)")
-    t.add_argument("--time-limit", type=float, default=None,
-                   help="stop before an epoch that would end after this many seconds")
+    t.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="stop before an epoch that would end after this many seconds",
+    )
     t.add_argument("--model-json", default="{}", help="sizes, e.g. '{\"width\": 64}'")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(handler=run_train)
@@ -83,7 +87,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     from neurosym.model.checkpoint import load_model
     from neurosym.model.data import load_episodes
-    from neurosym.model.evaluate import evaluate_episodes, format_report
+    from neurosym.model.evaluate import evaluate_episodes, format_confusion, format_report
 
     model = load_model(args.run)
     manifest, episodes = load_episodes(args.data)
@@ -102,6 +106,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
         raise NeurosymError(f"{args.data}: no {args.split} episodes to evaluate.")
     metrics = evaluate_episodes(model, manifest, episodes, chosen)
     print(format_report(metrics))
+    print()
+    print(format_confusion(metrics))
     if args.out:
         write_text(args.out, json.dumps(metrics, indent=2) + "\n")
     return 0

@@ -101,6 +101,15 @@ class MetricAccumulator:
                 "movable_accuracy": t.movable_correct / t.segments,
                 "segments": t.segments,
                 "pairs": t.pairs,
+                "confusion": {
+                    r: {
+                        "tp": int(t.tp[i]),
+                        "fp": int(t.fp[i]),
+                        "fn": int(t.fn[i]),
+                        "tn": int(t.pairs - t.tp[i] - t.fp[i] - t.fn[i]),
+                    }
+                    for i, r in rels
+                },
             }
         return {"relations": list(self.relations), "groups": groups}
 
@@ -141,8 +150,14 @@ def evaluate_episodes(
                 k = step - 1
                 active = batch["step_mask"][:, k]
                 x = model.dynamics_mixed(
-                    batch["skill"][:, k], x, mask, batch["target"][:, k],
-                    batch["support"][:, k], batch["params"][:, k], batch["ids"], active,
+                    batch["skill"][:, k],
+                    x,
+                    mask,
+                    batch["target"][:, k],
+                    batch["support"][:, k],
+                    batch["params"][:, k],
+                    batch["ids"],
+                    active,
                 )
                 mask = mask & active[:, None]
             decoded = model.decode(x, mask)
@@ -179,6 +194,18 @@ def _cell(value: float | None, scale: float = 1.0, digits: int = 2) -> str:
     return "-" if value is None else f"{value * scale:.{digits}f}"
 
 
+def format_confusion(metrics: dict, group: str = "all") -> str:
+    """Per relation and step: true/false positives and negatives over ordered pairs."""
+    lines = [f"confusion ({group}): tp / fp / fn / tn over ordered pairs of segments"]
+    lines.append(f"{'relation':<9} {'step':>4}  {'tp':>8} {'fp':>8} {'fn':>8} {'tn':>9}")
+    steps = metrics["groups"].get(group, {})
+    for r in metrics["relations"]:
+        for step, m in sorted(steps.items(), key=lambda kv: int(kv[0])):
+            c = m["confusion"][r]
+            lines.append(f"{r:<9} {step:>4}  {c['tp']:>8} {c['fp']:>8} {c['fn']:>8} {c['tn']:>9}")
+    return "\n".join(lines)
+
+
 def format_report(metrics: dict) -> str:
     """A fixed-width table: one row per group and step, F1 per relation, pose error in cm."""
     relations = metrics["relations"]
@@ -197,7 +224,12 @@ def format_report(metrics: dict) -> str:
                 ]
             )
     widths = [max(len(str(r[i])) for r in [heads, *rows]) for i in range(len(heads))]
-    lines = ["  ".join(str(c).rjust(w) if i else str(c).ljust(w) for i, (c, w) in
-                       enumerate(zip(row, widths, strict=True))) for row in [heads, *rows]]
+    lines = [
+        "  ".join(
+            str(c).rjust(w) if i else str(c).ljust(w)
+            for i, (c, w) in enumerate(zip(row, widths, strict=True))
+        )
+        for row in [heads, *rows]
+    ]
     lines.insert(1, "-" * len(lines[0]))
     return "\n".join(lines)
