@@ -71,7 +71,11 @@ def summary(tree: SearchTree, top: int = 5) -> str:
         )
         out.append(f"  #{n.id:<5} depth {n.depth}  score {n.score:.3f}  {tree.describe(n)}")
         out.append(f"         {probs}")
-    frontier = sorted((n for n in tree.nodes if not n.expanded), key=lambda n: (n.priority, n.id))
+    on_plan = set(tree.plan)
+    frontier = sorted(
+        (n for n in tree.nodes if not n.expanded and n.id not in on_plan),
+        key=lambda n: (n.priority, n.id),
+    )
     out.append(f"most promising unexpanded nodes ({len(frontier)} in all):")
     for n in frontier[:top]:
         out.append(
