@@ -43,9 +43,9 @@ class ChoiceGenerator:
         # A segment without points has no extent to aim at or to move: acting on it
         # needs the object memory to put its remembered points back into the scene.
         self.present = scene.observed
-        # Objects carry others only where the goal asks for it: a stack on a can
-        # the goal does not mention is a fragile detour, not a plan.
-        self.goal_objects = {a for lit in goal.literals for a in lit.args}
+        # An object carries another only where the goal relates the two: a stack on
+        # a can the goal does not ask for is a fragile detour, not a plan.
+        self.goal_pairs = {lit.args for lit in goal.literals if len(lit.args) == 2}
 
     def _role(self, skill: Skill, role: str):
         return next((a for a in skill.arguments if a.role == role), None)
@@ -58,11 +58,7 @@ class ChoiceGenerator:
         """
         names = self.scene.names
         targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5 and self.present[i]]
-        supports = [
-            s
-            for s in range(len(names))
-            if self.present[s] and (movable_probs[s] < 0.5 or s in self.goal_objects)
-        ]
+        supports = [s for s in range(len(names)) if self.present[s]]
         if focus is not None:
             targets = [i for i in targets if i in focus]
         out = []
@@ -71,7 +67,12 @@ class ChoiceGenerator:
             if self._role(skill, "support") is None:
                 out += [Choice(skill_name, t, -1) for t in targets]
             else:
-                out += [Choice(skill_name, t, s) for t in targets for s in supports if s != t]
+                out += [
+                    Choice(skill_name, t, s)
+                    for t in targets
+                    for s in supports
+                    if s != t and (movable_probs[s] < 0.5 or (t, s) in self.goal_pairs)
+                ]
         return out
 
     def precondition(self, choice: Choice) -> Expr | None:

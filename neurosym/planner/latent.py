@@ -18,7 +18,7 @@ from neurosym.lang.domain import Domain
 from neurosym.model.checkpoint import load_model
 from neurosym.model.inference import LatentState, encode_scene
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.oracle import collides
+from neurosym.planner.oracle import placement_free
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
 from neurosym.resources import default_model_dir
 from neurosym.scene import Scene
@@ -105,22 +105,19 @@ class LatentSuccessor:
             return pred
 
     def _free(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> np.ndarray:
-        """(B,) false where the released object's box would overlap another segment's.
+        """(B,) false where the placement is blocked (see :func:`placement_free`).
 
         The model predicts what a placement does, not whether the gripper can get
-        there; a placement into occupied space fails in physics whatever the model
-        says, so the boxes' geometry rules it out first.
+        there; a placement into occupied space, or behind an object on a shelf
+        layer, fails in physics whatever the model says, so the boxes' geometry
+        rules it out first.
         """
         walls = ~(self.known_movable.astype(bool)) if self.known_movable is not None else None
         free = np.ones(len(actions), bool)
         for i in range(len(actions)):
-            lo, hi = parent.lo[rows[i]].copy(), parent.hi[rows[i]].copy()
-            o = int(actions.target[i])
-            size = hi[o] - lo[o]
             x, y, z = (float(v) for v in actions.params[i][:3])
-            lo[o] = (x - size[0] / 2, y - size[1] / 2, z)
-            hi[o] = (x + size[0] / 2, y + size[1] / 2, z + size[2])
-            free[i] = not collides(lo, hi, o, walls)
+            lo, hi = parent.lo[rows[i]], parent.hi[rows[i]]
+            free[i] = placement_free(lo, hi, int(actions.target[i]), x, y, z, walls)
         return free
 
 

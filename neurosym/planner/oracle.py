@@ -86,6 +86,45 @@ def collides(lo: np.ndarray, hi: np.ndarray, o: int, hosts: np.ndarray | None = 
     return bool(hit.any())
 
 
+#: How far in front of an overhead part a slid-in object starts (metres), as the skill does.
+ENTRY_MARGIN = 0.02
+#: Vertical play between a slid-in object and the part above it.
+HEADROOM = 0.006
+
+
+def placement_free(
+    lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z: float, hosts: np.ndarray | None
+) -> bool:
+    """Whether object ``o`` can be put with its bottom-centre at (x, y, z).
+
+    The spot must be free, and where something is right above it (a shelf
+    layer, a cabinet top) the skill slides the object in from the robot's side
+    at the target height: that corridor must be free too.
+    """
+    lo, hi = lo.copy(), hi.copy()
+    size = hi[o] - lo[o]
+    lo[o] = (x - size[0] / 2, y - size[1] / 2, z)
+    hi[o] = (x + size[0] / 2, y + size[1] / 2, z + size[2])
+    if collides(lo, hi, o, hosts):
+        return False
+    others = np.ones(len(lo), bool)
+    others[o] = False
+    others &= ~np.isnan(lo[:, 0])
+    footprint = np.all(lo[:, :2] < hi[o, :2], axis=1) & np.all(lo[o, :2] < hi[:, :2], axis=1)
+    overhead = others & footprint & (lo[:, 2] >= hi[o, 2] - HEADROOM)
+    if not overhead.any():
+        return True
+    # The corridor: from in front of the overhead part to the spot, at the spot's height.
+    # Only objects block it (furniture it passes was already cleared by the spot test
+    # and its boxes, a shelf frame's say, enclose the corridor without touching it).
+    start = float(lo[overhead, 1].min()) - size[1] - ENTRY_MARGIN
+    c_lo = np.array([lo[o, 0], min(start, lo[o, 1]), lo[o, 2]])
+    c_hi = np.array([hi[o, 0], hi[o, 1], hi[o, 2] - HEADROOM])
+    objects = others if hosts is None else others & ~hosts
+    overlap = np.minimum(c_hi, hi[objects]) - np.maximum(c_lo, lo[objects])
+    return not bool(np.all(overlap > COLLISION_SLACK, axis=1).any())
+
+
 class OracleSuccessor:
     """Exact-semantics successor over boxes; see the module docstring."""
 
@@ -159,5 +198,9 @@ class OracleSuccessor:
         lo[o] = [x - size[0] / 2, y - size[1] / 2, 0.0]
         hi[o] = [x + size[0] / 2, y + size[1] / 2, size[2]]
         bottom = settle_height(lo, hi, o, x, y, z, self._hosts, self._open)
+        if actions.skill == "pick_place" and not placement_free(
+            lo, hi, o, x, y, bottom, self._walls
+        ):
+            return False
         lo[o, 2], hi[o, 2] = bottom, bottom + size[2]
         return not collides(lo, hi, o, self._walls)

@@ -39,7 +39,7 @@ class SearchConfig:
     samples: int = 16
     seed: int = 0
     heuristic_weight: float = 1.0
-    threshold: float = 0.5
+    threshold: float = 0.7
     refine: int = 0
     uniform_fraction: float = 0.25
     chunk: int = 256
