@@ -12,12 +12,13 @@ from __future__ import annotations
 import json
 import os
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from neurosym.atomic import atomic_output
-from neurosym.errors import SceneError
+from neurosym.errors import NeurosymError, SceneError
 from neurosym.relations import Boxes, boxes_from_points
 
 #: Largest scene file accepted (bytes); a partial view has thousands of points, not millions.
@@ -156,38 +157,48 @@ def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
     return Scene(points, segment, names, rgb, kind, types, extra, path)
 
 
-def load_scene(path: str | os.PathLike) -> Scene:
-    """Read and validate a scene file; never unpickles."""
-    p = str(path)
+def read_npz(
+    path: str, cap: int, what: str, fail: Callable[[str, str], NeurosymError]
+) -> dict[str, np.ndarray]:
+    """The arrays of an untrusted ``.npz``, without unpickling and within a size cap.
+
+    ``fail(path, message)`` makes the caller's error (its message names the file
+    kind); anything that goes wrong parsing the bytes is the file's fault.
+    """
     try:
-        size = os.path.getsize(p)
+        size = os.path.getsize(path)
     except OSError as exc:
-        raise _fail(p, f"cannot read the scene file ({exc.strerror}).") from None
-    if size > MAX_SCENE_BYTES:
-        raise _fail(p, f"file is {size} bytes, over the {MAX_SCENE_BYTES}-byte cap for scenes.")
+        raise fail(path, f"cannot read the {what} file ({exc.strerror}).") from None
+    if size > cap:
+        raise fail(path, f"file is {size} bytes, over the {cap}-byte cap for {what} files.")
     try:
-        loaded = np.load(p, allow_pickle=False)
+        loaded = np.load(path, allow_pickle=False)
         if not isinstance(loaded, np.lib.npyio.NpzFile):
-            raise _fail(p, "holds a single .npy array, not an .npz archive of named arrays.")
+            raise fail(path, "it holds a single .npy array, not an .npz archive of named arrays.")
         with loaded as npz:
             # The cap also bounds what the archive unpacks to (zipfile never inflates
             # a member past its declared size), so a small file cannot be a zip bomb.
             unpacked = sum(info.file_size for info in npz.zip.infolist())
-            if unpacked > MAX_SCENE_BYTES:
-                cap = f"the {MAX_SCENE_BYTES}-byte cap for scenes"
-                raise _fail(p, f"unpacks to {unpacked} bytes, over {cap}.")
+            if unpacked > cap:
+                raise fail(path, f"it unpacks to {unpacked} bytes, over the {cap}-byte cap.")
             data = {k: npz[k] for k in npz.files}
-    except SceneError:
+    except NeurosymError:
         raise
     except Exception as exc:  # parsing untrusted bytes: any failure is the file's fault
         # zipfile and numpy raise many kinds on damaged input (BadZipFile, zlib.error,
         # NotImplementedError, MemoryError for an absurd header shape, SyntaxError, ...).
         reason = f"{type(exc).__name__}: {exc}"
-        raise _fail(p, f"not a readable .npz scene without pickled objects ({reason}).") from None
+        raise fail(path, f"it is not an .npz without pickled objects ({reason}).") from None
     for key, value in data.items():
         if not isinstance(value, np.ndarray):  # NpzFile hands back raw bytes for non-.npy members
-            raise _fail(p, f"key '{key}' is not a .npy array.")
-    return validate(data, p)
+            raise fail(path, f"key '{key}' is not a .npy array.")
+    return data
+
+
+def load_scene(path: str | os.PathLike) -> Scene:
+    """Read and validate a scene file; never unpickles."""
+    p = str(path)
+    return validate(read_npz(p, MAX_SCENE_BYTES, "scene", _fail), p)
 
 
 def scene_arrays(scene: Scene) -> dict[str, np.ndarray]:

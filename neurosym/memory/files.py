@@ -30,7 +30,7 @@ import numpy as np
 
 from neurosym.errors import NeurosymError
 from neurosym.memory.store import ObjectMemory, Remembered
-from neurosym.scene import KINDS, MAX_SCENE_BYTES, NAME_PATTERN, atomic_savez
+from neurosym.scene import KINDS, MAX_SCENE_BYTES, NAME_PATTERN, atomic_savez, read_npz
 
 FORMAT = "neurosym.memory/1"
 #: Largest memory file accepted (bytes): a memory holds about one scene's points.
@@ -101,27 +101,7 @@ def _fail(path: str, message: str) -> MemoryFileError:
 
 
 def _read(path: str) -> dict[str, np.ndarray]:
-    try:
-        size = os.path.getsize(path)
-    except OSError as exc:
-        raise _fail(path, f"cannot read the memory file ({exc.strerror}).") from None
-    if size > MAX_MEMORY_BYTES:
-        raise _fail(path, f"the file is {size} bytes, over the {MAX_MEMORY_BYTES}-byte cap.")
-    try:
-        loaded = np.load(path, allow_pickle=False)
-        if not isinstance(loaded, np.lib.npyio.NpzFile):
-            raise _fail(path, "it holds a single .npy array, not an .npz archive.")
-        with loaded as npz:
-            unpacked = sum(info.file_size for info in npz.zip.infolist())
-            if unpacked > MAX_MEMORY_BYTES:
-                raise _fail(path, f"it unpacks to {unpacked} bytes, over the cap.")
-            data = {k: npz[k] for k in npz.files}
-    except MemoryFileError:
-        raise
-    except Exception as exc:  # untrusted bytes: any failure to parse is the file's fault
-        reason = f"{type(exc).__name__}: {exc}"
-        raise _fail(path, f"it is not an .npz without pickled objects ({reason}).") from None
-    return data
+    return read_npz(path, MAX_MEMORY_BYTES, "memory", _fail)
 
 
 def load_memory(path: str | os.PathLike) -> ObjectMemory:

@@ -13,6 +13,7 @@ from torch import nn
 
 from neurosym.model.base import LatentModel, attention_keep
 from neurosym.model.config import ModelConfig
+from neurosym.model.heads import zero_linear
 
 
 class Block(nn.Module):
@@ -65,9 +66,7 @@ class SkillDynamics(nn.Module):
             for _ in range(config.dynamics_layers)
         )
         self.ln = nn.LayerNorm(w)
-        self.delta = nn.Linear(w, w)
-        nn.init.zeros_(self.delta.weight)
-        nn.init.zeros_(self.delta.bias)
+        self.delta = zero_linear(w)
 
     def forward(
         self,

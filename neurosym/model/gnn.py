@@ -13,7 +13,7 @@ from torch import nn
 
 from neurosym.model.base import LatentModel
 from neurosym.model.config import ModelConfig
-from neurosym.model.heads import PairMLP, mlp, pair_mask
+from neurosym.model.heads import PairMLP, mlp, pair_mask, zero_linear
 
 
 class MessagePassing(nn.Module):
@@ -52,9 +52,7 @@ class GraphDynamics(nn.Module):
         self.inputs = nn.Linear(w + config.id_dim + w, w)
         self.graph = MessagePassing(w, config.decoder_hidden, config.gnn_rounds)
         self.ln = nn.LayerNorm(w)
-        self.delta = nn.Linear(w, w)
-        nn.init.zeros_(self.delta.weight)
-        nn.init.zeros_(self.delta.bias)
+        self.delta = zero_linear(w)
 
     def forward(
         self,

@@ -26,6 +26,14 @@ def mlp(sizes: tuple[int, ...]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def zero_linear(width: int) -> nn.Linear:
+    """A square layer that starts at zero: a residual dynamics step begins as "no change"."""
+    layer = nn.Linear(width, width)
+    nn.init.zeros_(layer.weight)
+    nn.init.zeros_(layer.bias)
+    return layer
+
+
 class PairMLP(nn.Module):
     """An MLP on ``[x_a, x_b, x_a - x_b]`` for every ordered pair (a, b): (B, S, C) -> (B, S, S, O).
 
