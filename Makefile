@@ -35,8 +35,8 @@ bench: setup
 	$(BIN)/python benchmarks/successor_throughput.py
 	$(BIN)/python benchmarks/memory_occlusion.py
 
-# The paper's Table I for every successor and planner on one fresh task set (under an hour
-# on 2 cores); e.g. make bench-planning BENCH_PLANNING_ARGS="--k 1,2,3 --n 4 --gnn runs/gnn".
+# The paper's Table I for every successor and planner, closed loop and object memory, on one
+# fresh task set (seed 2); e.g. make bench-planning BENCH_PLANNING_ARGS="--k 1,2,3 --n 4".
 bench-planning: setup
 	$(BIN)/python benchmarks/planning.py $(BENCH_PLANNING_ARGS)
 

@@ -2,17 +2,22 @@
 
 Makes one task set (``neurosym tasks``) and evaluates on it, open loop:
 eRDTransformer vs eRD-GNN vs the geometric oracle successor, each with
-best-first search, greedy CEM and random shooting.  A configuration whose
-model directory is missing is skipped with a note.  Writes the table into
-the "## Planning success" section of benchmarks/RESULTS.md (replacing that
-section only) with the command, seed, machine and date, and the chart next
-to it.  Tasks and per-task results live under ``--out``, so a rerun resumes.
+best-first search, greedy CEM and random shooting; then eRDTransformer +
+best-first closed loop on the same tasks, and object memory on vs off on
+occlusion tasks (``neurosym.sim.occlusion``: goals that name an object the
+camera has lost).  A configuration whose model directory is missing is
+skipped with a note (the eRD-GNN is not shipped: ``neurosym train --arch gnn
+--out runs/gnn`` makes it).  Writes the tables into the "## Planning success"
+section of benchmarks/RESULTS.md (replacing that section only) with the
+command, seed, machine and date, and the chart next to it.  Tasks and
+per-task results live under ``--out``, so a rerun resumes.
 
-    .venv/bin/python benchmarks/planning.py [--k 1,2,3,4] [--n N] [--erdt DIR] [--gnn DIR]
-        [--successors erdt,gnn,oracle] [--planners best-first,cem,random] [--workers 2]
+    .venv/bin/python benchmarks/planning.py [--k 1,2,3,4] [--n 25] [--seed 2] [--erdt DIR]
+        [--gnn DIR] [--successors erdt,gnn,oracle] [--planners best-first,cem,random]
+        [--memory-tasks 60] [--workers 2]
 
-Without ``--n`` the tasks per plan length are sized so that the run stays
-within ``--budget-minutes`` even if every plan used its whole time limit.
+The default seed, 2, names a task set no planner setting was tuned on (seeds
+0 and 1 were used while developing the planner, see RESULTS.md).
 """
 
 from __future__ import annotations
@@ -23,24 +28,32 @@ import os
 import platform
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from neurosym.bench.evaluate import EvalConfig, evaluate
 from neurosym.bench.report import Summary, detail_table, plot_success, success_table, summarize
 from neurosym.bench.tasks import TaskSettings, generate_tasks
+from neurosym.closed_loop import LoopConfig
 from neurosym.errors import NeurosymError
+from neurosym.lang.domain import default_domain
 from neurosym.model.checkpoint import read_checkpoint_config
+from neurosym.planner.registry import make_successor
+from neurosym.planner.search import SearchConfig
 from neurosym.resources import default_model_dir
+from neurosym.sim.occlusion import (
+    evaluate_memory,
+    memory_conditions,
+    occlusion_tasks,
+    results_table,
+)
 
 HERE = Path(__file__).resolve().parent
 SECTION = "## Planning success"
 SUCCESSORS = {"erdt": "eRDTransformer", "gnn": "eRD-GNN", "oracle": "oracle"}
 PLANNERS = ("best-first", "cem", "random")
-#: Seconds a task costs beyond planning (loading, executing the plan in physics), for sizing.
+#: Seconds a task costs beyond planning (loading, executing the plan in physics), for the bound.
 TASK_OVERHEAD = 2.0
-#: Tasks per plan length when sizing by the time budget.
-N_RANGE = (2, 25)
 
 
 @dataclass(frozen=True)
@@ -73,9 +86,6 @@ def plan_runs(args: argparse.Namespace) -> tuple[list[Run], list[str]]:
         model = "oracle"
         if successor != "oracle":
             given = args.erdt if successor == "erdt" else args.gnn
-            if given is None:
-                notes.append(f"{SUCCESSORS[successor]}: skipped, no model directory given (--gnn).")
-                continue
             problem = model_problem(Path(given), successor)
             if problem:
                 notes.append(f"{SUCCESSORS[successor]}: skipped, {problem}.")
@@ -86,14 +96,22 @@ def plan_runs(args: argparse.Namespace) -> tuple[list[Run], list[str]]:
             runs.append(
                 Run(f"{SUCCESSORS[successor]} + {planner}", f"{successor}.{planner}", config)
             )
+            if successor == "erdt" and planner == "best-first" and args.closed_loop:
+                closed = replace(config, closed_loop=True)
+                runs.append(Run("eRDTransformer + best-first, closed loop", "erdt.closed", closed))
     return runs, notes
 
 
-def size_n(args: argparse.Namespace, runs: int) -> int:
-    """Tasks per plan length that fit the budget with every plan at its time limit."""
-    per_task = args.time_limit + TASK_OVERHEAD
-    n = int(args.budget_minutes * 60 * args.workers / (max(runs, 1) * len(args.k) * per_task))
-    return max(N_RANGE[0], min(N_RANGE[1], n))
+def memory_rows(args: argparse.Namespace) -> tuple[str, float]:
+    """Object memory on vs off on occlusion tasks, as a Markdown table, and its seconds."""
+    start = time.perf_counter()
+    domain = default_domain()
+    families = tuple(args.env.split(","))
+    tasks = occlusion_tasks(args.memory_tasks, args.seed, args.objects, families, domain)
+    successor = make_successor(str(args.erdt), domain)
+    base = LoopConfig(max_steps=4, time_limit=60.0, search=SearchConfig(time_limit=5.0))
+    results = evaluate_memory(tasks, successor, domain, memory_conditions(base))
+    return results_table(results), time.perf_counter() - start
 
 
 def machine() -> str:
@@ -111,6 +129,7 @@ def section(
     settings: TaskSettings,
     timing: str,
     chart: str,
+    memory: tuple[str, float] | None,
 ) -> str:
     envs = ", ".join(settings.envs)
     lines = [
@@ -140,6 +159,18 @@ def section(
     if notes:
         lines.append("")
     lines += [f"![planning success by plan length]({chart})", ""]
+    if memory is not None:
+        table, seconds = memory
+        lines += [
+            "Object memory on vs off (`neurosym.sim.occlusion`): a world with the same objects and",
+            "environments, a 2-3 step witness in which a push or place hides an object, then a",
+            "goal naming the hidden object; eRDTransformer + best-first, closed loop (at most 4",
+            "steps), run three times per task: with the memory, with a memory that keeps lost",
+            f"objects where last seen, and without memory ({seconds / 60:.1f} min):",
+            "",
+            table,
+            "",
+        ]
     return "\n".join(lines)
 
 
@@ -162,17 +193,19 @@ def replace_section(path: Path, text: str) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--k", type=lambda s: tuple(int(v) for v in s.split(",")), default=(1, 2, 3, 4))
-    ap.add_argument("--n", type=int, help="tasks per plan length (default: sized to the budget)")
+    ap.add_argument("--n", type=int, default=25, help="tasks per plan length")
     ap.add_argument("--env", default="shelf,table,drawer")
     ap.add_argument("--objects", choices=("heldout", "train"), default="heldout")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=2, help="task set (and occlusion worlds) seed")
     ap.add_argument("--erdt", type=Path, default=default_model_dir(), help="eRDTransformer dir")
-    ap.add_argument("--gnn", type=Path, help="eRD-GNN model directory")
+    ap.add_argument("--gnn", type=Path, default=Path("runs/gnn"), help="eRD-GNN model directory")
     ap.add_argument("--successors", type=lambda s: s.split(","), default=list(SUCCESSORS))
     ap.add_argument("--planners", type=lambda s: s.split(","), default=list(PLANNERS))
     ap.add_argument("--time-limit", type=float, default=10.0, help="seconds per plan")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--budget-minutes", type=float, default=55.0)
+    ap.add_argument("--no-closed-loop", dest="closed_loop", action="store_false",
+                    help="skip eRDTransformer + best-first closed loop")
+    ap.add_argument("--memory-tasks", type=int, default=60, help="occlusion tasks (0: skip)")
     ap.add_argument("--out", type=Path, default=Path("runs/bench-planning"))
     ap.add_argument("--results", type=Path, default=HERE / "RESULTS.md")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -188,7 +221,7 @@ def main() -> None:
         print(note)
     if not runs:
         sys.exit("nothing to run: every configuration was skipped")
-    n = args.n if args.n is not None else size_n(args, len(runs))
+    n = args.n
     settings = TaskSettings(args.k, n, tuple(args.env.split(",")), args.objects, args.seed)
     bound = len(runs) * len(settings.slots()) * (args.time_limit + TASK_OVERHEAD) / args.workers
     print(
@@ -232,7 +265,11 @@ def main() -> None:
         f"{task_seconds / 60:.1f} min of task time in all (per-task seconds summed, including "
         "results reused from an earlier run)"
     )
-    text = section(summaries, notes, command.strip(), settings, timing, chart.name)
+    memory = None
+    if args.memory_tasks > 0 and not model_problem(args.erdt, "erdt"):
+        memory = memory_rows(args)
+        print(memory[0], flush=True)
+    text = section(summaries, notes, command.strip(), settings, timing, chart.name, memory)
     replace_section(args.results, text)
     print(text)
 

@@ -62,18 +62,18 @@ def boxes_from_points(points: np.ndarray, segment: np.ndarray, num_segments: int
 
 
 def box_gap(boxes: Boxes) -> np.ndarray:
-    """Euclidean distance between every pair of boxes, 0 where they overlap: (S, S)."""
+    """Euclidean distance between every pair of boxes, 0 where they overlap: (..., S, S)."""
     lo, hi = boxes.lo, boxes.hi
-    ahead = lo[None, :, :] - hi[:, None, :]  # b starts after a ends
-    behind = lo[:, None, :] - hi[None, :, :]  # a starts after b ends
+    ahead = lo[..., None, :, :] - hi[..., :, None, :]  # b starts after a ends
+    behind = lo[..., :, None, :] - hi[..., None, :, :]  # a starts after b ends
     sep = np.maximum(0.0, np.maximum(ahead, behind))
     return np.linalg.norm(sep, axis=-1)
 
 
 def _strict_overlap(lo: np.ndarray, hi: np.ndarray, axes: slice) -> np.ndarray:
-    """(S, S): the boxes' open intervals overlap on every axis in ``axes``."""
-    a_lo, a_hi = lo[:, None, axes], hi[:, None, axes]
-    b_lo, b_hi = lo[None, :, axes], hi[None, :, axes]
+    """(..., S, S): the boxes' open intervals overlap on every axis in ``axes``."""
+    a_lo, a_hi = lo[..., :, None, axes], hi[..., :, None, axes]
+    b_lo, b_hi = lo[..., None, :, axes], hi[..., None, :, axes]
     return np.all((a_lo < b_hi) & (b_lo < a_hi), axis=-1)
 
 
@@ -87,16 +87,18 @@ def relation_tensor(
     ``contact`` overrides the box-gap contact test with a better one where it
     exists (the physics engine's closest points in simulation).  Pairs
     involving a segment with NaN corners (unobserved) are all false, and so
-    is every relation of a segment with itself.
+    is every relation of a segment with itself.  Boxes with leading batch
+    dimensions, (..., S, 3), give (..., S, S, R): a planner grounds a whole
+    batch of predicted states in one call.
     """
     lo, hi = np.asarray(boxes.lo, float), np.asarray(boxes.hi, float)
     c = (lo + hi) / 2.0
-    n = len(lo)
-    valid = ~(np.isnan(lo).any(axis=1) | np.isnan(hi).any(axis=1))
-    lo = np.where(valid[:, None], lo, 0.0)
-    hi = np.where(valid[:, None], hi, 0.0)
-    c = np.where(valid[:, None], c, 0.0)
-    d = c[:, None, :] - c[None, :, :]  # d[a, b] = c_a - c_b
+    n = lo.shape[-2]
+    valid = ~(np.isnan(lo).any(axis=-1) | np.isnan(hi).any(axis=-1))
+    lo = np.where(valid[..., None], lo, 0.0)
+    hi = np.where(valid[..., None], hi, 0.0)
+    c = np.where(valid[..., None], c, 0.0)
+    d = c[..., :, None, :] - c[..., None, :, :]  # d[a, b] = c_a - c_b
     dxy = np.linalg.norm(d[..., :2], axis=-1)
 
     if contact is None:
@@ -106,9 +108,9 @@ def relation_tensor(
     footprint = _strict_overlap(lo, hi, slice(0, 2))
     z_overlap = _strict_overlap(lo, hi, slice(2, 3))
 
-    ca, cb = c[:, None, :], c[None, :, :]
-    lo_a, lo_b = lo[:, None, :], lo[None, :, :]
-    hi_a, hi_b = hi[:, None, :], hi[None, :, :]
+    ca, cb = c[..., :, None, :], c[..., None, :, :]
+    lo_a, lo_b = lo[..., :, None, :], lo[..., None, :, :]
+    hi_a, hi_b = hi[..., :, None, :], hi[..., None, :, :]
 
     above = (ca[..., 2] > hi_b[..., 2]) & (lo_a[..., 2] > cb[..., 2]) & footprint
     below = (ca[..., 2] < lo_b[..., 2]) & (hi_a[..., 2] < cb[..., 2]) & footprint
@@ -121,11 +123,11 @@ def relation_tensor(
     )
 
     eye = np.eye(n, dtype=bool)
-    pair_ok = valid[:, None] & valid[None, :] & ~eye
-    touching &= pair_ok
+    pair_ok = valid[..., :, None] & valid[..., None, :] & ~eye
+    touching = touching & pair_ok
     # s carries x: x rests on s or sits in it.
-    carries = touching & (above | inside) & pair_ok  # carries[x, s]
-    share_support = (carries.astype(np.int32) @ carries.T.astype(np.int32)) > 0
+    carries = (touching & (above | inside) & pair_ok).astype(np.int32)  # carries[x, s]
+    share_support = (carries @ np.swapaxes(carries, -1, -2)) > 0
     side_ok = z_overlap | share_support
 
     def lateral(axis: int, sign: float) -> np.ndarray:
@@ -137,19 +139,19 @@ def relation_tensor(
         return beyond & mainly & side_ok
 
     table = {
-        "left": lateral(0, -1.0),
-        "right": lateral(0, +1.0),
-        "front": lateral(1, -1.0),
-        "behind": lateral(1, +1.0),
-        "above": above,
-        "below": below,
-        "contact": touching,
-        "inside": inside,
+        "left": lambda: lateral(0, -1.0),
+        "right": lambda: lateral(0, +1.0),
+        "front": lambda: lateral(1, -1.0),
+        "behind": lambda: lateral(1, +1.0),
+        "above": lambda: above,
+        "below": lambda: below,
+        "contact": lambda: touching,
+        "inside": lambda: inside,
     }
     unknown = [r for r in relations if r not in table]
     if unknown:
         raise ValueError(f"no geometric definition for relation(s) {unknown}")
-    out = np.stack([table[r] for r in relations], axis=-1)
+    out = np.stack([table[r]() for r in relations], axis=-1)
     return out & pair_ok[..., None]
 
 

@@ -21,7 +21,7 @@ from neurosym.planner.scoring import score_prediction
 from neurosym.planner.search import Clock, Planner, SearchConfig, SearchResult
 from neurosym.planner.successor import Prediction, Successor
 from neurosym.planner.tree import Node
-from neurosym.relations import support_under
+from neurosym.relations import SUPPORT_SNAP, support_under
 from neurosym.scene import Scene
 
 
@@ -77,16 +77,27 @@ class _Baseline(Planner):
 
 
 def _supports(pred: Prediction, index: np.ndarray, skill, targets: np.ndarray, params: np.ndarray):
-    """Per sample, the segment a uniform placement lands on (-1 for skills without support)."""
+    """Per sample, the segment a uniform placement lands on (-1 for skills without support).
+
+    A uniform height is almost never a release height (the skill reports a
+    drop of more than 5 cm as a fall), so each placement's height is set, in
+    ``params``, to the top of what it lands on: the samples choose the surface
+    by their height and the spot on it by (x, y).
+    """
     if skill.support is None:
         return np.full(len(targets), -1)
     rows = np.broadcast_to(index, (len(targets),))
-    return np.array(
-        [
-            support_under(pred.lo[r], pred.hi[r], int(t), *(float(v) for v in p[:3]))
-            for r, t, p in zip(rows, targets, params, strict=True)
-        ]
-    )
+    out = np.full(len(targets), -1)
+    for i, (r, t, p) in enumerate(zip(rows, targets, params, strict=True)):
+        lo, hi = pred.lo[r], pred.hi[r]
+        x, y, z = (float(v) for v in p[:3])
+        s = support_under(lo, hi, int(t), x, y, z)
+        out[i] = s
+        if s < 0:
+            p[2] = 0.0
+        else:  # its top, or its bottom when the placement is lowered into it
+            p[2] = hi[s, 2] if hi[s, 2] <= z + SUPPORT_SNAP else lo[s, 2] + SUPPORT_SNAP / 2
+    return out
 
 
 def _unsupported(choices: list[Choice]) -> list[Choice]:

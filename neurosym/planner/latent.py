@@ -18,8 +18,9 @@ from neurosym.lang.domain import Domain
 from neurosym.model.checkpoint import load_model
 from neurosym.model.inference import LatentState, encode_scene
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.oracle import placement_free
+from neurosym.planner.placement import Hosts, place, push_to
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
+from neurosym.relations import Boxes, relation_tensor
 from neurosym.resources import default_model_dir
 from neurosym.scene import Scene
 
@@ -36,6 +37,9 @@ def resolve_model_dir(model: str | os.PathLike | None) -> str:
     return str(path)
 
 
+#: Share of a relation's probability kept where the predicted boxes contradict it.
+GEOMETRY_DISCOUNT = 0.5
+
 #: Torch threads while planning.  A search's batches are a few hundred states, and
 #: torch's CPU threads spin-wait for each other: with a second job on a 2-core
 #: machine, 2 threads measured 10x slower than 1 (benchmarks/RESULTS.md).
@@ -45,13 +49,24 @@ PLANNING_THREADS = 1
 class LatentSuccessor:
     name = "model"
 
-    def __init__(self, model, domain: Domain, threads: int | None = PLANNING_THREADS) -> None:
+    def __init__(
+        self,
+        model,
+        domain: Domain,
+        threads: int | None = PLANNING_THREADS,
+        check_geometry: bool = True,
+    ) -> None:
         self.model = model
         self.domain = domain
+        self.check_geometry = check_geometry
+        self.checked = np.array([r != "contact" for r in domain.relations])
         self.stats = SuccessorStats()
         self.state: LatentState | None = None
         self.size: np.ndarray | None = None
+        self.observed_centre: np.ndarray | None = None
+        self.root_centre: np.ndarray | None = None
         self.known_movable: np.ndarray | None = None
+        self.hosts: Hosts | None = None
         if threads:
             torch.set_num_threads(threads)
 
@@ -77,7 +92,13 @@ class LatentSuccessor:
         movable = s.movable_probs(latents).numpy()
         if self.known_movable is not None:
             movable = np.broadcast_to(self.known_movable, movable.shape).astype(np.float32)
-        centre = s.centres(latents).numpy().astype(np.float64)
+        # Anchored at the observation: the pose head's error on a part seen from one side
+        # (a cabinet's height, say) is up to 0.15 m, but it is nearly the same before and
+        # after a skill, so its predicted change is what moves the observed box.
+        # A segment without points keeps the head's absolute guess.
+        predicted = s.centres(latents).numpy().astype(np.float64)
+        anchored = self.observed_centre + (predicted - self.root_centre)
+        centre = np.where(np.isnan(self.observed_centre), predicted, anchored)
         lo, hi = centre - self.size / 2.0, centre + self.size / 2.0
         return Prediction(latents, rel, movable, lo, hi, np.ones(len(latents), bool))
 
@@ -86,9 +107,15 @@ class LatentSuccessor:
             self.state = encode_scene(self.model, scene)
             boxes = scene.boxes()
             self.size = (boxes.hi - boxes.lo)[None]
+            self.observed_centre = boxes.centre[None]
+            self.root_centre = self.state.centres(self.state.root).numpy().astype(np.float64)
             movable = scene.movable()
             self.known_movable = None if movable is None else movable.astype(np.float32)
-            return self._predict(self.state.root)
+            root = self._predict(self.state.root)
+            guess = root.movable[0] >= 0.5 if movable is None else movable
+            self.hosts = Hosts.of(scene, self.domain, guess)
+            self._agree_with_boxes(root)
+            return root
 
     def successors(
         self, parent: Prediction, index: int | np.ndarray, actions: ActionBatch
@@ -100,25 +127,55 @@ class LatentSuccessor:
                 actions.skill, latents, actions.target, actions.support, actions.params
             )
             pred = self._predict(nxt)
-            if actions.skill == "pick_place":
-                pred.valid = self._free(parent, rows.numpy(), actions)
+            self._check_skill(parent, rows.numpy(), actions, pred)
+            self._agree_with_boxes(pred)
             return pred
 
-    def _free(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> np.ndarray:
-        """(B,) false where the placement is blocked (see :func:`placement_free`).
+    def _agree_with_boxes(self, pred: Prediction) -> None:
+        """Discount relations that the predicted boxes contradict.
 
-        The model predicts what a placement does, not whether the gripper can get
-        there; a placement into occupied space, or behind an object on a shelf
-        layer, fails in physics whatever the model says, so the boxes' geometry
-        rules it out first.
+        A classifier that is right 95 % of the time per pair is wrong somewhere in
+        most multi-step plans, and a plan is only as good as its last state's
+        relations.  The boxes (observed, moved by the predicted pose change, and
+        exact for a placement) ground the same relations geometrically
+        (:func:`neurosym.relations.relation_tensor`); where they disagree, the
+        relation keeps :data:`GEOMETRY_DISCOUNT` of its probability, so the goal
+        test (p >= 0.7) asks both to agree, and search still ranks by the model.
+        Contact is left to the model: a gap of a few millimetres between two
+        partially seen boxes says little.
         """
-        walls = ~(self.known_movable.astype(bool)) if self.known_movable is not None else None
-        free = np.ones(len(actions), bool)
+        if not self.check_geometry:
+            return
+        holds = relation_tensor(Boxes(pred.lo, pred.hi), relations=self.domain.relations)
+        keep = holds | ~self.checked[None, None, None, :]
+        pred.relations = np.where(keep, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
+
+    def _check_skill(
+        self, parent: Prediction, rows: np.ndarray, actions: ActionBatch, pred: Prediction
+    ) -> None:
+        """Rule out skills that cannot work and put the moved box where the skill puts it.
+
+        The model predicts what a skill does, not whether the robot can do it; a
+        placement into occupied space, behind an object on a shelf layer, in
+        mid-air or overhanging its support, or a push without room for the
+        pusher or off the support's edge fails in physics whatever the model
+        says, so the boxes' geometry rules it out first
+        (:mod:`neurosym.planner.placement`).  Other skills are left to the model.
+        """
+        if actions.skill not in ("pick_place", "push"):
+            return
         for i in range(len(actions)):
-            x, y, z = (float(v) for v in actions.params[i][:3])
+            o = int(actions.target[i])
             lo, hi = parent.lo[rows[i]], parent.hi[rows[i]]
-            free[i] = placement_free(lo, hi, int(actions.target[i]), x, y, z, walls)
-        return free
+            q = [float(v) for v in actions.params[i]]
+            if actions.skill == "pick_place":
+                moved = place(lo, hi, o, q[0], q[1], q[2], self.hosts)
+            else:
+                moved = push_to(lo, hi, o, q[0], q[1], self.hosts)
+            if moved is None:
+                pred.valid[i] = False
+            else:
+                pred.lo[i, o], pred.hi[i, o] = moved
 
 
 def model_probabilities(

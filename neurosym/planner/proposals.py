@@ -36,11 +36,14 @@ def place_proposals(
     rng: np.random.Generator,
     uniform_fraction: float,
     may_contain: bool = True,
+    open_top: bool = False,
 ) -> np.ndarray:
     """(k, 3) bottom-centre targets (x, y, z) on the support's top or inside it.
 
     ``may_contain`` is false for supports known not to be containers (a
-    table's box spans its legs, but nothing is put between them).
+    table's box spans its legs, but nothing is put between them); ``open_top``
+    is true for known containers, whose box top is a rim: an object released
+    there drops in, so every sample aims inside.
 
     Most samples keep the object's footprint inside the support's; the
     ``uniform_fraction`` share spreads over the whole footprint, edges
@@ -58,7 +61,9 @@ def place_proposals(
         ]
     )
     z = np.full(k, hi[support, 2])
-    if may_contain and hi[support, 2] - lo[support, 2] > CONTAINER_MIN_HEIGHT:
+    if open_top:
+        z[:] = lo[support, 2] + CONTAINER_RELEASE
+    elif may_contain and hi[support, 2] - lo[support, 2] > CONTAINER_MIN_HEIGHT:
         into = rng.random(k) < 0.5
         z[into] = lo[support, 2] + CONTAINER_RELEASE
     low, high = skill.bounds

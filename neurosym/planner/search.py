@@ -23,7 +23,7 @@ from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.choices import Choice, ChoiceGenerator
-from neurosym.planner.containers import may_contain
+from neurosym.planner.containers import known_containers, may_contain
 from neurosym.planner.proposals import place_proposals, push_proposals, refit
 from neurosym.planner.scoring import score_prediction
 from neurosym.planner.successor import Prediction, Successor
@@ -166,6 +166,7 @@ class BestFirstSearch(Planner):
         self.seen: set[bytes] = set()
         self.scene_movable = np.zeros(scene.num_segments)
         self.may_contain = may_contain(scene, domain)
+        self.open_tops = known_containers(scene, domain)
         self.generated = 0
         self.expanded = 0
 
@@ -242,6 +243,7 @@ class BestFirstSearch(Planner):
                 self.rng,
                 frac,
                 may_contain=bool(self.may_contain[choice.support]),
+                open_top=bool(self.open_tops[choice.support]),
             )
         if skill.param_names[:2] == ("dx", "dy"):
             refs = goal_references(self.goal, choice.target)

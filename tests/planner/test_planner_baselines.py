@@ -25,8 +25,8 @@ from neurosym.planner.baselines import GreedyCEM, RandomShooting
 
 #: Small sample counts keep these fast; the 1-step goal needs no more on the oracle.
 FAST = {
-    GreedyCEM: {"cem_samples": 60, "cem_iterations": 2},
-    RandomShooting: {"shooting_sequences": 300},
+    GreedyCEM: {"cem_samples": 120, "cem_iterations": 2},
+    RandomShooting: {"shooting_sequences": 1000},
 }
 BASELINES = [GreedyCEM, RandomShooting]
 SETUP_SECONDS = 0.05
