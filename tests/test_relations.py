@@ -648,3 +648,61 @@ def test_contact_matches_box_gap(boxes):
     expected = (gap <= CONTACT_TOLERANCE) & ~np.eye(len(boxes), dtype=bool)
     np.testing.assert_array_equal(t[..., idx("contact")], expected)
     np.testing.assert_array_equal(gap, gap.T)
+
+
+# --------------------------------------------------------------------------- batches
+
+
+@st.composite
+def grid_box_batches(draw, max_states=4, max_size=5):
+    """(B, S, 3) boxes on the grid; state 0 always has an unobserved segment."""
+    b = draw(st.integers(1, max_states))
+    n = draw(st.integers(1, max_size))
+    ints = st.lists(st.integers(-8, 8), min_size=3, max_size=3)
+    sizes = st.lists(st.integers(0, 8), min_size=3, max_size=3)
+    lo = np.array(draw(st.lists(ints, min_size=b * n, max_size=b * n)), float) * GRID
+    size = np.array(draw(st.lists(sizes, min_size=b * n, max_size=b * n)), float) * GRID
+    lo, hi = lo.reshape(b, n, 3), (lo + size).reshape(b, n, 3)
+    hidden = np.array(draw(st.lists(st.booleans(), min_size=b * n, max_size=b * n)))
+    hidden = hidden.reshape(b, n)
+    hidden[0, draw(st.integers(0, n - 1))] = True
+    lo[hidden] = np.nan
+    hi[hidden] = np.nan
+    return Boxes(lo, hi)
+
+
+@settings(max_examples=100, deadline=None)
+@given(grid_box_batches())
+def test_batched_boxes_match_per_state_calls(boxes):
+    t = relation_tensor(boxes)
+    b, n = boxes.lo.shape[:2]
+    assert t.shape == (b, n, n, len(RELATIONS))
+    assert t.dtype == bool
+    per_state = np.stack([relation_tensor(Boxes(boxes.lo[i], boxes.hi[i])) for i in range(b)])
+    np.testing.assert_array_equal(t, per_state)
+
+
+def test_batched_boxes_hand_made_states():
+    # State 0: two pieces sharing the shelf (left by shared support); state 1: the
+    # shelf unobserved, so they share nothing; state 2: a piece unobserved.
+    states = [
+        (ON_LOWER_LAYER, ON_TOP, SHELF),
+        (ON_LOWER_LAYER, ON_TOP, (NAN3, NAN3)),
+        ((NAN3, NAN3), ON_TOP, SHELF),
+    ]
+    lo = np.array([[s[0] for s in state] for state in states], float)
+    hi = np.array([[s[1] for s in state] for state in states], float)
+    t = relation_tensor(Boxes(lo, hi))
+    assert t.shape == (3, 3, 3, len(RELATIONS))
+    for i, state in enumerate(states):
+        np.testing.assert_array_equal(t[i], rt(*state))
+    assert true_set(t[0], 0, 1) == {"left"}
+    assert true_set(t[1], 0, 1) == set()
+    assert not t[1, 2].any() and not t[1, :, 2].any()
+    assert not t[2, 0].any() and not t[2, :, 0].any()
+    assert true_set(t[2], 1, 2) == {"above", "contact"}
+    # Two leading batch dimensions, and a relation order, work the same way.
+    order = ("inside", "left", "contact")
+    t2 = relation_tensor(Boxes(lo.reshape(3, 1, 3, 3), hi.reshape(3, 1, 3, 3)), relations=order)
+    assert t2.shape == (3, 1, 3, 3, 3)
+    np.testing.assert_array_equal(t2[:, 0], t[..., [RELATIONS.index(r) for r in order]])

@@ -18,9 +18,9 @@ from neurosym.lang.domain import Domain
 from neurosym.model.checkpoint import load_model
 from neurosym.model.inference import LatentState, encode_scene
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.placement import Hosts, place, push_to
+from neurosym.planner.box_relations import box_relations
+from neurosym.planner.placement import Hosts, place_batch, push_batch
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
-from neurosym.relations import Boxes, relation_tensor
 from neurosym.resources import default_model_dir
 from neurosym.scene import Scene
 
@@ -72,7 +72,11 @@ class LatentSuccessor:
 
     @classmethod
     def load(
-        cls, model: str | None, domain: Domain, threads: int | None = PLANNING_THREADS
+        cls,
+        model: str | None,
+        domain: Domain,
+        threads: int | None = PLANNING_THREADS,
+        check_geometry: bool = True,
     ) -> LatentSuccessor:
         path = resolve_model_dir(model)
         net = load_model(path, expected_relations=domain.relations)
@@ -82,7 +86,7 @@ class LatentSuccessor:
                 f"{path}: the model has no dynamics for skill(s) {', '.join(unknown)} of domain "
                 f"{domain.name!r}; it knows {', '.join(sorted(net.config.skills))}."
             )
-        instance = cls(net, domain, threads)
+        instance = cls(net, domain, threads, check_geometry)
         instance.name = f"model:{net.config.arch}"
         return instance
 
@@ -138,7 +142,7 @@ class LatentSuccessor:
         most multi-step plans, and a plan is only as good as its last state's
         relations.  The boxes (observed, moved by the predicted pose change, and
         exact for a placement) ground the same relations geometrically
-        (:func:`neurosym.relations.relation_tensor`); where they disagree, the
+        (:mod:`neurosym.planner.box_relations`); where they disagree, the
         relation keeps :data:`GEOMETRY_DISCOUNT` of its probability, so the goal
         test (p >= 0.7) asks both to agree, and search still ranks by the model.
         Contact is left to the model: a gap of a few millimetres between two
@@ -146,7 +150,7 @@ class LatentSuccessor:
         """
         if not self.check_geometry:
             return
-        holds = relation_tensor(Boxes(pred.lo, pred.hi), relations=self.domain.relations)
+        holds = box_relations(pred.lo, pred.hi, self.domain.relations)
         keep = holds | ~self.checked[None, None, None, :]
         pred.relations = np.where(keep, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
 
@@ -164,18 +168,16 @@ class LatentSuccessor:
         """
         if actions.skill not in ("pick_place", "push"):
             return
-        for i in range(len(actions)):
-            o = int(actions.target[i])
-            lo, hi = parent.lo[rows[i]], parent.hi[rows[i]]
-            q = [float(v) for v in actions.params[i]]
-            if actions.skill == "pick_place":
-                moved = place(lo, hi, o, q[0], q[1], q[2], self.hosts)
-            else:
-                moved = push_to(lo, hi, o, q[0], q[1], self.hosts)
-            if moved is None:
-                pred.valid[i] = False
-            else:
-                pred.lo[i, o], pred.hi[i, o] = moved
+        o = np.asarray(actions.target, int)
+        lo, hi = parent.lo[rows], parent.hi[rows]
+        q = np.asarray(actions.params, float)
+        if actions.skill == "pick_place":
+            works, new_lo, new_hi = place_batch(lo, hi, o, q[:, 0], q[:, 1], q[:, 2], self.hosts)
+        else:
+            works, new_lo, new_hi = push_batch(lo, hi, o, q[:, 0], q[:, 1], self.hosts)
+        i = np.flatnonzero(works)
+        pred.valid &= works
+        pred.lo[i, o[i]], pred.hi[i, o[i]] = new_lo[i], new_hi[i]
 
 
 def model_probabilities(

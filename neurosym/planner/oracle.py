@@ -1,11 +1,13 @@
 """The geometric oracle successor: moves segment boxes by the commanded action.
 
 It knows DESIGN.md's skill semantics exactly and grounds relations with the
-same definitions as the simulator's labels, so it is the upper bound a learned
-model can reach and the successor on which the search is tested.  Its
-physics is deliberately simple: a moved object drops straight down onto the
-highest surface under its footprint (or into the container it is lowered
-into), and an action that would make it overlap another segment is invalid.
+same definitions as the simulator's labels (on boxes, with the planner's
+contact estimate: :mod:`neurosym.planner.box_relations`), so it is the
+successor on which the search is tested and a reference for learned models.
+Its physics is deliberately simple: a moved object drops straight down onto
+the highest surface under its footprint (or into the container it is lowered
+into), and a skill the boxes say cannot work is invalid
+(:mod:`neurosym.planner.placement`).
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ import numpy as np
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.placement import Hosts, place, push_to
+from neurosym.planner.box_relations import box_relations
+from neurosym.planner.placement import Hosts, place_batch, push_batch
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer
-from neurosym.relations import Boxes, relation_tensor
 from neurosym.scene import Scene
 
 
@@ -35,9 +37,7 @@ class OracleSuccessor:
 
     def _predict(self, boxes: np.ndarray, valid: np.ndarray) -> Prediction:
         lo, hi = boxes[:, :, 0], boxes[:, :, 1]
-        rel = np.stack(
-            [relation_tensor(Boxes(lo[b], hi[b]), relations=self.relations) for b in range(len(lo))]
-        ).astype(np.float32)
+        rel = box_relations(lo, hi, self.relations).astype(np.float32)
         movable = np.repeat(self._movable[None].astype(np.float32), len(lo), axis=0)
         return Prediction(boxes, rel, movable, lo, hi, valid)
 
@@ -61,28 +61,20 @@ class OracleSuccessor:
         with Timer(self.stats, "step_seconds", len(actions)):
             rows = np.broadcast_to(np.asarray(index), (len(actions),))
             boxes = parent.states[rows].copy()
-            valid = np.ones(len(actions), bool)
-            for i in range(len(actions)):
-                valid[i] = self._apply(boxes[i], actions, i)
+            lo, hi = boxes[:, :, 0], boxes[:, :, 1]
+            o = np.asarray(actions.target, int)
+            q = np.asarray(actions.params, float)
+            if actions.skill == "pick_place":
+                valid, new_lo, new_hi = place_batch(
+                    lo, hi, o, q[:, 0], q[:, 1], q[:, 2], self._hosts
+                )
+            elif actions.skill == "push":
+                valid, new_lo, new_hi = push_batch(lo, hi, o, q[:, 0], q[:, 1], self._hosts)
+            else:
+                raise NeurosymError(
+                    "the oracle successor knows the skills pick_place and push, "
+                    f"not {actions.skill!r}."
+                )
+            i = np.flatnonzero(valid)
+            boxes[i, o[i], 0], boxes[i, o[i], 1] = new_lo[i], new_hi[i]
             return self._predict(boxes, valid)
-
-    def _apply(self, box: np.ndarray, actions: ActionBatch, i: int) -> bool:
-        lo, hi = box[:, 0], box[:, 1]
-        o = int(actions.target[i])
-        p = actions.params[i]
-        hosts = self._hosts
-        if actions.skill == "pick_place":
-            placed = place(lo, hi, o, *(float(v) for v in p[:3]), hosts)
-            if placed is None:
-                return False
-            lo[o], hi[o] = placed
-            return True
-        if actions.skill != "push":
-            raise NeurosymError(
-                f"the oracle successor knows the skills pick_place and push, not {actions.skill!r}."
-            )
-        pushed = push_to(lo, hi, o, float(p[0]), float(p[1]), hosts)
-        if pushed is None:
-            return False
-        lo[o], hi[o] = pushed
-        return True

@@ -8,6 +8,11 @@ pushed object needs room for the pusher behind it, a free way, and must stay
 on its support.  A skill that breaks one of these fails in the simulator
 (the skill reports "blocked", "no room" or "fell") whatever a model says, so
 the planner rules it out from the boxes before trusting a prediction.
+
+Each rule is written once, over a batch: ``lo``/``hi`` are (B, S, 3), one
+state per candidate, ``o`` and the parameters (B,), because a search judges a
+few hundred candidates per expansion.  The single-candidate functions are
+the same rules with B = 1.
 """
 
 from __future__ import annotations
@@ -36,8 +41,9 @@ OBJECT_CLEARANCE = 0.01
 WALL_INSET = 0.015
 #: Free space (metres) the pusher needs behind an object: its gap and its thickness.
 PUSHER_ROOM = 0.02
-#: Points along a push at which the moved box must be free of other boxes.
-PUSH_CHECKS = 4
+#: Largest step (metres) between the points along a push at which the moved box must be
+#: free of other boxes: thinner than any object the simulator makes.
+PUSH_STEP = 0.01
 #: How far in front of an overhead part a slid-in object starts (metres), as the skill does.
 ENTRY_MARGIN = 0.02
 #: Vertical play between a slid-in object and the part above it.
@@ -72,6 +78,192 @@ class Hosts:
         return cls(~movable, ~movable & containers, known_containers(scene, domain))
 
 
+_INF = np.inf
+
+
+def _others(lo: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """(B, S): the observed segments other than each row's object."""
+    mask = ~np.isnan(lo[..., 0])
+    mask[np.arange(len(o)), o] = False
+    return mask
+
+
+def settle_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    hosts: np.ndarray | None = None,
+    open_tops: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per row: the bottom height of ``o`` dropped at (x, y) from ``z``, and its carrier.
+
+    The carrier is a segment index, or -1 for the floor.  ``hosts`` (S,) marks
+    the segments an object may be lowered into (None: every segment);
+    ``open_tops`` as for :class:`Hosts`.
+    """
+    rows = np.arange(len(o))
+    half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
+    centre = np.stack([x, y], axis=1)
+    f_lo, f_hi = (centre - half)[:, None], (centre + half)[:, None]
+    over = np.all(f_lo < hi[..., :2], -1) & np.all(lo[..., :2] < f_hi, -1) & _others(lo, o)
+    inside = np.all(f_lo >= lo[..., :2], -1) & np.all(f_hi <= hi[..., :2], -1)
+    if hosts is not None:
+        inside &= hosts[None]
+    zc = z[:, None]
+    lowered = (lo[..., 2] <= zc) & (zc < hi[..., 2] - SNAP)
+    if open_tops is not None:
+        lowered |= open_tops[None] & (zc >= lo[..., 2])
+    into = inside & lowered
+    height = np.where(
+        into, lo[..., 2] + CONTAINER_FLOOR, np.where(hi[..., 2] <= zc + SNAP, hi[..., 2], -_INF)
+    )
+    height = np.where(over, height, -_INF)
+    best = np.argmax(height, axis=1)
+    top = height[rows, best]
+    carried = top > 0.0
+    return np.where(carried, top, 0.0), np.where(carried, best, -1)
+
+
+def collides_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    walls: np.ndarray | None = None,
+    clearance: float = OBJECT_CLEARANCE,
+) -> np.ndarray:
+    """(B,) ``o``'s box overlaps some other segment's box by more than the slack.
+
+    ``walls`` (S,) marks the environment parts: only those may hold ``o``
+    inside their box, and from every other segment (an object) ``o`` keeps
+    ``clearance`` sideways.  None: every segment is a wall.
+    """
+    rows = np.arange(len(o))
+    lo_o, hi_o = lo[rows, o][:, None], hi[rows, o][:, None]
+    overlap = np.minimum(hi_o, hi) - np.maximum(lo_o, lo)
+    # An object in a container overlaps the container's whole box; only its walls
+    # and floor would collide, so a box within a host's box, clear of its walls, is allowed.
+    inset = np.array([WALL_INSET, WALL_INSET, -COLLISION_SLACK])
+    within = np.all(lo_o >= lo + inset, -1) & np.all(hi_o[..., :2] <= hi[..., :2] - WALL_INSET, -1)
+    side = np.full(lo.shape[1], COLLISION_SLACK)
+    if walls is not None:
+        within &= walls[None]
+        side = np.where(walls, COLLISION_SLACK, -clearance)
+    hit = np.all(overlap[..., :2] > side[None, :, None], -1) & (overlap[..., 2] > COLLISION_SLACK)
+    return np.any(hit & ~within & _others(lo, o), axis=1)
+
+
+def _moved(lo: np.ndarray, hi: np.ndarray, o: np.ndarray, new_lo: np.ndarray):
+    """Copies of the boxes with each row's object moved to ``new_lo`` (size kept)."""
+    rows = np.arange(len(o))
+    size = hi[rows, o] - lo[rows, o]
+    lo, hi = lo.copy(), hi.copy()
+    lo[rows, o], hi[rows, o] = new_lo, new_lo + size
+    return lo, hi
+
+
+def placement_free_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    walls: np.ndarray | None,
+) -> np.ndarray:
+    """(B,) ``o`` fits with its bottom-centre at (x, y, z).
+
+    The spot must be free, and where something is right above it (a shelf
+    layer, a cabinet top) the skill slides the object in from the robot's side
+    at the target height: that corridor must be free too.
+    """
+    rows = np.arange(len(o))
+    size = hi[rows, o] - lo[rows, o]
+    lo, hi = _moved(lo, hi, o, np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, z], axis=1))
+    free = ~collides_batch(lo, hi, o, walls)
+    lo_o, hi_o = lo[rows, o], hi[rows, o]
+    others = _others(lo, o)
+    footprint = np.all(lo[..., :2] < hi_o[:, None, :2], -1) & np.all(
+        lo_o[:, None, :2] < hi[..., :2], -1
+    )
+    overhead = others & footprint & (lo[..., 2] >= hi_o[:, None, 2] - HEADROOM)
+    # The corridor: from in front of the overhead part to the spot, at the spot's height.
+    # Only objects block it (furniture it passes was already cleared by the spot test
+    # and its boxes, a shelf frame's say, enclose the corridor without touching it).
+    start = np.where(overhead, lo[..., 1], _INF).min(axis=1) - size[:, 1] - ENTRY_MARGIN
+    c_lo = np.stack([lo_o[:, 0], np.minimum(start, lo_o[:, 1]), lo_o[:, 2]], axis=1)[:, None]
+    c_hi = np.stack([hi_o[:, 0], hi_o[:, 1], hi_o[:, 2] - HEADROOM], axis=1)[:, None]
+    objects = others if walls is None else others & ~walls[None]
+    gap = np.minimum(c_hi, hi) - np.maximum(lo, c_lo)
+    blocked = np.all(gap[..., :2] > -OBJECT_CLEARANCE, -1) & (gap[..., 2] > COLLISION_SLACK)
+    return free & ~(np.any(blocked & objects, axis=1) & overhead.any(axis=1))
+
+
+def balanced_batch(
+    lo: np.ndarray, hi: np.ndarray, carrier: np.ndarray, x: np.ndarray, y: np.ndarray
+) -> np.ndarray:
+    """(B,) a bottom-centre at (x, y) lies over the carrier's footprint (the floor: always)."""
+    rows, c = np.arange(len(carrier)), np.maximum(carrier, 0)
+    c_lo, c_hi = lo[rows, c] + BALANCE_MARGIN, hi[rows, c] - BALANCE_MARGIN
+    over = (c_lo[:, 0] <= x) & (x <= c_hi[:, 0]) & (c_lo[:, 1] <= y) & (y <= c_hi[:, 1])
+    return (carrier < 0) | over
+
+
+def place_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    hosts: Hosts,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per row, whether releasing ``o`` at (x, y, z) works, and where its box comes to rest.
+
+    The skill puts the object where it is told, so the box is exact whatever a
+    model predicts about the rest of the scene.
+    """
+    rows = np.arange(len(o))
+    bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops)
+    works = (z - bottom <= DROP_LIMIT) & balanced_batch(lo, hi, carrier, x, y)
+    works &= placement_free_batch(lo, hi, o, x, y, np.maximum(z, bottom), hosts.walls)
+    size = hi[rows, o] - lo[rows, o]
+    new_lo = np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, bottom], axis=1)
+    return works, new_lo, new_lo + size
+
+
+def push_batch(
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, dx: np.ndarray, dy: np.ndarray, hosts: Hosts
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per row, whether sliding ``o`` by (dx, dy) works, and where its box ends."""
+    rows = np.arange(len(o))
+    d = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
+    length = np.linalg.norm(d, axis=1)
+    still = length < 1e-6
+    u = d / np.where(still, 1.0, length)[:, None]
+    start_lo = lo[rows, o]
+    works = ~collides_batch(*_moved(lo, hi, o, start_lo - u * PUSHER_ROOM), o, hosts.walls, 0.0)
+    checks = max(1, int(np.ceil(length.max() / PUSH_STEP)))
+    for t in np.linspace(1.0 / checks, 1.0, checks):
+        works &= ~collides_batch(*_moved(lo, hi, o, start_lo + t * d), o, hosts.walls)
+    end_lo, end_hi = _moved(lo, hi, o, start_lo + d)
+    x, y = ((end_lo[rows, o] + end_hi[rows, o]) / 2.0)[:, :2].T
+    bottom, carrier = settle_batch(
+        end_lo, end_hi, o, x, y, start_lo[:, 2], hosts.hosts, hosts.open_tops
+    )
+    works &= (start_lo[:, 2] - bottom <= DROP_LIMIT) & balanced_batch(lo, hi, carrier, x, y)
+    return works | still, end_lo[rows, o], end_hi[rows, o]
+
+
+# -- one candidate ------------------------------------------------------------
+
+
+def _one(*values: float) -> list[np.ndarray]:
+    return [np.array([v], dtype=float) for v in values]
+
+
 def settle(
     lo: np.ndarray,
     hi: np.ndarray,
@@ -82,33 +274,11 @@ def settle(
     hosts: np.ndarray | None = None,
     open_tops: np.ndarray | None = None,
 ) -> tuple[float, int]:
-    """Bottom height of object ``o`` dropped at (x, y) from height ``z``, and what carries it.
-
-    The carrier is a segment index, or -1 for the floor.  ``hosts`` (S,) marks
-    the segments an object may be lowered into (None: every segment);
-    ``open_tops`` as for :class:`Hosts`.
-    """
-    half = (hi[o, :2] - lo[o, :2]) / 2.0
-    f_lo, f_hi = np.array([x, y]) - half, np.array([x, y]) + half
-    rest, carrier = 0.0, -1  # the floor
-    for s in range(len(lo)):
-        if s == o or np.isnan(lo[s, 0]):
-            continue
-        if not (np.all(f_lo < hi[s, :2]) and np.all(lo[s, :2] < f_hi)):
-            continue
-        inside = (
-            (hosts is None or hosts[s]) and np.all(f_lo >= lo[s, :2]) and np.all(f_hi <= hi[s, :2])
-        )
-        falls_in = open_tops is not None and open_tops[s] and z >= lo[s, 2]
-        if inside and (falls_in or lo[s, 2] <= z < hi[s, 2] - SNAP):
-            height = lo[s, 2] + CONTAINER_FLOOR
-        elif hi[s, 2] <= z + SNAP:
-            height = hi[s, 2]
-        else:
-            continue
-        if height > rest:
-            rest, carrier = float(height), s
-    return rest, carrier
+    """:func:`settle_batch` for one object: its resting height and carrier (-1: the floor)."""
+    bottom, carrier = settle_batch(
+        lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts, open_tops
+    )
+    return float(bottom[0]), int(carrier[0])
 
 
 def collides(
@@ -118,115 +288,33 @@ def collides(
     walls: np.ndarray | None = None,
     clearance: float = OBJECT_CLEARANCE,
 ) -> bool:
-    """Object ``o``'s box overlaps some other segment's box by more than the slack.
-
-    ``walls`` (S,) marks the environment parts: only those may hold ``o``
-    inside their box, and from every other segment (an object) ``o`` keeps
-    ``clearance`` sideways.  None: every segment is a wall.
-    """
-    others = np.ones(len(lo), bool)
-    others[o] = False
-    others &= ~np.isnan(lo[:, 0])
-    overlap = np.minimum(hi[o], hi[others]) - np.maximum(lo[o], lo[others])
-    if not len(overlap):
-        return False
-    # An object in a container overlaps the container's whole box; only its walls
-    # and floor would collide, so a box within a host's box, clear of its walls, is allowed.
-    inset = np.array([WALL_INSET, WALL_INSET, -COLLISION_SLACK])
-    within = np.all(lo[o] >= lo[others] + inset, axis=1) & np.all(
-        hi[o][:2] <= hi[others][:, :2] - WALL_INSET, axis=1
-    )
-    side = np.full(len(overlap), COLLISION_SLACK)
-    if walls is not None:
-        within &= walls[others]
-        side[~walls[others]] = -clearance
-    hit = np.all(overlap[:, :2] > side[:, None], axis=1) & (overlap[:, 2] > COLLISION_SLACK)
-    return bool((hit & ~within).any())
+    """:func:`collides_batch` for one state."""
+    return bool(collides_batch(lo[None], hi[None], np.array([o]), walls, clearance)[0])
 
 
 def placement_free(
     lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z: float, walls: np.ndarray | None
 ) -> bool:
-    """Whether object ``o`` fits with its bottom-centre at (x, y, z).
-
-    The spot must be free, and where something is right above it (a shelf
-    layer, a cabinet top) the skill slides the object in from the robot's side
-    at the target height: that corridor must be free too.
-    """
-    lo, hi = lo.copy(), hi.copy()
-    size = hi[o] - lo[o]
-    lo[o] = (x - size[0] / 2, y - size[1] / 2, z)
-    hi[o] = (x + size[0] / 2, y + size[1] / 2, z + size[2])
-    if collides(lo, hi, o, walls):
-        return False
-    others = np.ones(len(lo), bool)
-    others[o] = False
-    others &= ~np.isnan(lo[:, 0])
-    footprint = np.all(lo[:, :2] < hi[o, :2], axis=1) & np.all(lo[o, :2] < hi[:, :2], axis=1)
-    overhead = others & footprint & (lo[:, 2] >= hi[o, 2] - HEADROOM)
-    if not overhead.any():
-        return True
-    # The corridor: from in front of the overhead part to the spot, at the spot's height.
-    # Only objects block it (furniture it passes was already cleared by the spot test
-    # and its boxes, a shelf frame's say, enclose the corridor without touching it).
-    start = float(lo[overhead, 1].min()) - size[1] - ENTRY_MARGIN
-    c_lo = np.array([lo[o, 0], min(start, lo[o, 1]), lo[o, 2]])
-    c_hi = np.array([hi[o, 0], hi[o, 1], hi[o, 2] - HEADROOM])
-    objects = others if walls is None else others & ~walls
-    overlap = np.minimum(c_hi, hi[objects]) - np.maximum(lo[objects], c_lo)
-    blocked = np.all(overlap[:, :2] > -OBJECT_CLEARANCE, axis=1) & (overlap[:, 2] > COLLISION_SLACK)
-    return not bool(blocked.any())
+    """:func:`placement_free_batch` for one placement."""
+    return bool(placement_free_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), walls)[0])
 
 
 def balanced(lo: np.ndarray, hi: np.ndarray, carrier: int, x: float, y: float) -> bool:
-    """Whether a bottom-centre at (x, y) lies over ``carrier``'s footprint (the floor: always)."""
-    if carrier < 0:
-        return True
-    m = BALANCE_MARGIN
-    return bool(
-        lo[carrier, 0] + m <= x <= hi[carrier, 0] - m
-        and lo[carrier, 1] + m <= y <= hi[carrier, 1] - m
-    )
+    """:func:`balanced_batch` for one bottom-centre."""
+    return bool(balanced_batch(lo[None], hi[None], np.array([carrier]), *_one(x, y))[0])
 
 
 def place(
     lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z: float, hosts: Hosts
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Where ``o``'s box comes to rest when released with its bottom-centre at (x, y, z).
-
-    None where the placement cannot work (see the module docstring).  The
-    skill puts the object where it is told, so the box is exact whatever a
-    model predicts about the rest of the scene.
-    """
-    bottom, carrier = settle(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops)
-    if z - bottom > DROP_LIMIT or not balanced(lo, hi, carrier, x, y):
-        return None
-    if not placement_free(lo, hi, o, x, y, max(z, bottom), hosts.walls):
-        return None
-    size = hi[o] - lo[o]
-    new_lo = np.array([x - size[0] / 2, y - size[1] / 2, bottom])
-    return new_lo, new_lo + size
+    """Where ``o``'s box comes to rest when released at (x, y, z); None where it cannot work."""
+    works, new_lo, new_hi = place_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts)
+    return (new_lo[0], new_hi[0]) if works[0] else None
 
 
 def push_to(
     lo: np.ndarray, hi: np.ndarray, o: int, dx: float, dy: float, hosts: Hosts
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Where ``o``'s box ends after sliding by (dx, dy), or None where the push cannot work."""
-    d = np.array([dx, dy, 0.0])
-    length = float(np.linalg.norm(d))
-    if length < 1e-6:
-        return lo[o].copy(), hi[o].copy()
-    lo, hi = lo.copy(), hi.copy()
-    start_lo, start_hi = lo[o].copy(), hi[o].copy()
-    lo[o], hi[o] = start_lo - d / length * PUSHER_ROOM, start_hi - d / length * PUSHER_ROOM
-    if collides(lo, hi, o, hosts.walls, clearance=0.0):
-        return None  # no room for the pusher
-    for t in np.linspace(1.0 / PUSH_CHECKS, 1.0, PUSH_CHECKS):
-        lo[o], hi[o] = start_lo + t * d, start_hi + t * d
-        if collides(lo, hi, o, hosts.walls):
-            return None
-    x, y = (lo[o, :2] + hi[o, :2]) / 2.0
-    bottom, carrier = settle(lo, hi, o, x, y, float(start_lo[2]), hosts.hosts, hosts.open_tops)
-    if start_lo[2] - bottom > DROP_LIMIT or not balanced(lo, hi, carrier, x, y):
-        return None
-    return lo[o], hi[o]
+    """Where ``o``'s box ends after sliding by (dx, dy); None where the push cannot work."""
+    works, new_lo, new_hi = push_batch(lo[None], hi[None], np.array([o]), *_one(dx, dy), hosts)
+    return (new_lo[0], new_hi[0]) if works[0] else None

@@ -6,8 +6,9 @@ import numpy as np
 import plankit
 
 from neurosym.planner.actions import ActionBatch
+from neurosym.planner.box_relations import box_relations
 from neurosym.planner.choices import ChoiceGenerator
-from neurosym.planner.latent import LatentSuccessor
+from neurosym.planner.latent import GEOMETRY_DISCOUNT, LatentSuccessor
 
 
 def test_default_model_plans_a_one_step_goal():
@@ -47,3 +48,44 @@ def test_objects_outside_the_goal_are_no_supports():
     supports = {scene.names[c.support] for c in choices.candidates(movable) if c.support >= 0}
     assert "green_box" not in supports and "blue_box" not in supports
     assert {"table", "tray"} <= supports
+
+
+def test_root_boxes_are_the_observed_boxes():
+    # The pose head is only trusted for change: the root's boxes are the observation's.
+    scene = plankit.flat_scene()
+    root = LatentSuccessor.load(None, plankit.domain()).initial(scene)
+    boxes = scene.boxes()
+    np.testing.assert_allclose(root.lo[0], boxes.lo, atol=1e-9)
+    np.testing.assert_allclose(root.hi[0], boxes.hi, atol=1e-9)
+
+
+def test_a_placement_puts_the_box_where_the_skill_puts_it():
+    scene = plankit.flat_scene()
+    successor = LatentSuccessor.load(None, plankit.domain())
+    root = successor.initial(scene)
+    red, tray = scene.index("red_box"), scene.index("tray")
+    size = root.hi[0, red] - root.lo[0, red]
+    x, y, top = 0.2, 0.6, root.hi[0, tray, 2]
+    batch = ActionBatch("pick_place", np.array([red]), np.array([tray]), np.array([[x, y, top]]))
+    pred = successor.successors(root, 0, batch)
+    assert pred.valid.tolist() == [True]
+    np.testing.assert_allclose(pred.lo[0, red], [x - size[0] / 2, y - size[1] / 2, top])
+    np.testing.assert_allclose(pred.hi[0, red], pred.lo[0, red] + size)
+
+
+def test_relations_the_boxes_contradict_are_discounted():
+    scene = plankit.flat_scene()
+    domain = plankit.domain()
+    checked = LatentSuccessor.load(None, domain).initial(scene).relations[0]
+    raw = LatentSuccessor.load(None, domain, check_geometry=False).initial(scene).relations[0]
+    boxes = scene.boxes()
+    holds = box_relations(boxes.lo, boxes.hi, domain.relations)
+    contact = domain.relations.index("contact")
+    others = [r for r in range(len(domain.relations)) if r != contact]
+    np.testing.assert_allclose(checked[..., contact], raw[..., contact])
+    keep = holds[..., others]
+    assert (~keep).any() and (raw[..., others][~keep] > 0.01).any()
+    np.testing.assert_allclose(checked[..., others][keep], raw[..., others][keep])
+    np.testing.assert_allclose(
+        checked[..., others][~keep], raw[..., others][~keep] * GEOMETRY_DISCOUNT, rtol=1e-6
+    )
