@@ -16,6 +16,7 @@ from neurosym.grounding import Expr, evaluate, ground_formula
 from neurosym.lang.domain import Domain, Skill
 from neurosym.lang.formula import Atom, Formula, Not, Quantified, Var
 from neurosym.lang.goal import Goal
+from neurosym.planner.containers import frames
 from neurosym.scene import Scene
 
 
@@ -43,6 +44,8 @@ class ChoiceGenerator:
         # A segment without points has no extent to aim at or to move: acting on it
         # needs the object memory to put its remembered points back into the scene.
         self.present = scene.observed
+        # Nothing is put on a frame: its box top is the top of its side walls.
+        self.topless = frames(scene, domain)
         # An object carries another only where the goal relates the two: a stack on
         # a can the goal does not ask for is a fragile detour, not a plan.
         self.goal_pairs = {lit.args for lit in goal.literals if len(lit.args) == 2}
@@ -58,7 +61,7 @@ class ChoiceGenerator:
         """
         names = self.scene.names
         targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5 and self.present[i]]
-        supports = [s for s in range(len(names)) if self.present[s]]
+        supports = [s for s in range(len(names)) if self.present[s] and not self.topless[s]]
         if focus is not None:
             targets = [i for i in targets if i in focus]
         out = []

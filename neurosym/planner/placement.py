@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurosym.lang.domain import Domain
-from neurosym.planner.containers import known_containers, may_contain
+from neurosym.planner.containers import frames, known_containers, may_contain
 from neurosym.scene import Scene
 
 #: A placement this far below a surface's top still lands on it (metres).
@@ -62,12 +62,14 @@ class Hosts:
     ``walls`` (environment parts) may enclose an object's box without collision
     (a shelf's frame encloses its layers); ``hosts`` may take in an object
     lowered into them (possible containers); ``open_tops`` are known
-    containers, into which an object released above the rim falls.
+    containers, into which an object released above the rim falls; nothing
+    rests on the box top of ``topless`` parts (frames).
     """
 
     walls: np.ndarray
     hosts: np.ndarray
     open_tops: np.ndarray
+    topless: np.ndarray | None = None
 
     @classmethod
     def of(cls, scene: Scene, domain: Domain | None, movable: np.ndarray) -> Hosts:
@@ -75,7 +77,12 @@ class Hosts:
         if domain is None:
             return cls(~movable, ~movable, np.zeros(len(movable), bool))
         containers = may_contain(scene, domain)
-        return cls(~movable, ~movable & containers, known_containers(scene, domain))
+        return cls(
+            ~movable,
+            ~movable & containers,
+            known_containers(scene, domain),
+            frames(scene, domain),
+        )
 
 
 _INF = np.inf
@@ -97,12 +104,13 @@ def settle_batch(
     z: np.ndarray,
     hosts: np.ndarray | None = None,
     open_tops: np.ndarray | None = None,
+    topless: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per row: the bottom height of ``o`` dropped at (x, y) from ``z``, and its carrier.
 
     The carrier is a segment index, or -1 for the floor.  ``hosts`` (S,) marks
     the segments an object may be lowered into (None: every segment);
-    ``open_tops`` as for :class:`Hosts`.
+    ``open_tops`` and ``topless`` as for :class:`Hosts`.
     """
     rows = np.arange(len(o))
     half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
@@ -117,9 +125,10 @@ def settle_batch(
     if open_tops is not None:
         lowered |= open_tops[None] & (zc >= lo[..., 2])
     into = inside & lowered
-    height = np.where(
-        into, lo[..., 2] + CONTAINER_FLOOR, np.where(hi[..., 2] <= zc + SNAP, hi[..., 2], -_INF)
-    )
+    on_top = hi[..., 2] <= zc + SNAP
+    if topless is not None:
+        on_top &= ~topless[None]
+    height = np.where(into, lo[..., 2] + CONTAINER_FLOOR, np.where(on_top, hi[..., 2], -_INF))
     height = np.where(over, height, -_INF)
     best = np.argmax(height, axis=1)
     top = height[rows, best]
@@ -226,7 +235,7 @@ def place_batch(
     model predicts about the rest of the scene.
     """
     rows = np.arange(len(o))
-    bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops)
+    bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops, hosts.topless)
     works = (z - bottom <= DROP_LIMIT) & balanced_batch(lo, hi, carrier, x, y)
     works &= placement_free_batch(lo, hi, o, x, y, np.maximum(z, bottom), hosts.walls)
     size = hi[rows, o] - lo[rows, o]
@@ -251,7 +260,7 @@ def push_batch(
     end_lo, end_hi = _moved(lo, hi, o, start_lo + d)
     x, y = ((end_lo[rows, o] + end_hi[rows, o]) / 2.0)[:, :2].T
     bottom, carrier = settle_batch(
-        end_lo, end_hi, o, x, y, start_lo[:, 2], hosts.hosts, hosts.open_tops
+        end_lo, end_hi, o, x, y, start_lo[:, 2], hosts.hosts, hosts.open_tops, hosts.topless
     )
     works &= (start_lo[:, 2] - bottom <= DROP_LIMIT) & balanced_batch(lo, hi, carrier, x, y)
     return works | still, end_lo[rows, o], end_hi[rows, o]
@@ -273,11 +282,11 @@ def settle(
     z: float,
     hosts: np.ndarray | None = None,
     open_tops: np.ndarray | None = None,
+    topless: np.ndarray | None = None,
 ) -> tuple[float, int]:
     """:func:`settle_batch` for one object: its resting height and carrier (-1: the floor)."""
-    bottom, carrier = settle_batch(
-        lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts, open_tops
-    )
+    o_, x_, y_, z_ = np.array([o]), *_one(x, y, z)
+    bottom, carrier = settle_batch(lo[None], hi[None], o_, x_, y_, z_, hosts, open_tops, topless)
     return float(bottom[0]), int(carrier[0])
 
 

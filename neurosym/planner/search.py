@@ -24,11 +24,15 @@ from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.choices import Choice, ChoiceGenerator
 from neurosym.planner.containers import known_containers, may_contain
+from neurosym.planner.placement import Hosts, place_batch, push_batch
 from neurosym.planner.proposals import place_proposals, push_proposals, refit
 from neurosym.planner.scoring import score_prediction
 from neurosym.planner.successor import Prediction, Successor
 from neurosym.planner.tree import Node, SearchTree
 from neurosym.scene import Scene
+
+#: Proposals drawn per parameter vector kept (see ``BestFirstSearch._params``).
+OVERSAMPLE = 4
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,7 @@ class BestFirstSearch(Planner):
         self.scene_movable = np.zeros(scene.num_segments)
         self.may_contain = may_contain(scene, domain)
         self.open_tops = known_containers(scene, domain)
+        self.hosts: Hosts | None = None
         self.generated = 0
         self.expanded = 0
 
@@ -229,27 +234,50 @@ class BestFirstSearch(Planner):
         return node
 
     def _params(self, choice: Choice, pred: Prediction, index: int, k: int) -> np.ndarray:
+        """k parameter vectors for the choice, those the boxes say can work first.
+
+        Proposals are drawn :data:`OVERSAMPLE` times over and judged by the
+        cheap box checks (:mod:`neurosym.planner.placement`) before any goes
+        to the successor, so that a cluttered support still gets k workable
+        placements instead of k mostly blocked ones.
+        """
         skill = self.domain.skills[choice.skill]
         lo, hi = pred.lo[index], pred.hi[index]
         frac = self.config.uniform_fraction
+        n = k * OVERSAMPLE
         if choice.support >= 0:
-            return place_proposals(
+            params = place_proposals(
                 skill,
                 lo,
                 hi,
                 choice.target,
                 choice.support,
-                k,
+                n,
                 self.rng,
                 frac,
                 may_contain=bool(self.may_contain[choice.support]),
                 open_top=bool(self.open_tops[choice.support]),
             )
-        if skill.param_names[:2] == ("dx", "dy"):
+        elif skill.param_names[:2] == ("dx", "dy"):
             refs = goal_references(self.goal, choice.target)
-            return push_proposals(skill, lo, hi, choice.target, refs, k, self.rng, frac)
-        low, high = skill.bounds
-        return self.rng.uniform(low, high, size=(k, len(low)))
+            params = push_proposals(skill, lo, hi, choice.target, refs, n, self.rng, frac)
+        else:
+            low, high = skill.bounds
+            return self.rng.uniform(low, high, size=(k, len(low)))
+        works = self._workable(choice, lo, hi, params)
+        return params[np.argsort(~works, kind="stable")[:k]]
+
+    def _workable(
+        self, choice: Choice, lo: np.ndarray, hi: np.ndarray, params: np.ndarray
+    ) -> np.ndarray:
+        """(n,) which of the parameter vectors the box checks accept."""
+        n = len(params)
+        los, his = np.broadcast_to(lo, (n, *lo.shape)), np.broadcast_to(hi, (n, *hi.shape))
+        o = np.full(n, choice.target)
+        if choice.support >= 0:
+            z = params[:, 2]
+            return place_batch(los, his, o, params[:, 0], params[:, 1], z, self.hosts)[0]
+        return push_batch(los, his, o, params[:, 0], params[:, 1], self.hosts)[0]
 
     def _evaluate(
         self, pred: Prediction, index: int, batch: ActionBatch, clock: Clock
@@ -343,6 +371,7 @@ class BestFirstSearch(Planner):
         clock = Clock(cfg.time_limit)
         root_pred = self.successor.initial(self.scene)
         self.scene_movable = root_pred.movable[0]
+        self.hosts = Hosts.of(self.scene, self.domain, self.scene_movable >= 0.5)
         root_scores = score_prediction(self.goal, self.domain, root_pred, cfg.threshold)
         h = root_scores.heuristic + self._blocked(root_pred, root_scores)
         root = self._add(None, None, root_pred, 0, root_scores, float(h[0]))

@@ -89,3 +89,18 @@ def test_relations_the_boxes_contradict_are_discounted():
     np.testing.assert_allclose(
         checked[..., others][~keep], raw[..., others][~keep] * GEOMETRY_DISCOUNT, rtol=1e-6
     )
+
+
+def test_a_frame_is_no_support():
+    scene = plankit.make_scene(
+        {
+            "table": plankit._TABLE,
+            "frame": ("environment", "frame", (-0.4, 0.3, 0.0), (0.4, 0.9, 1.0)),
+            "red_box": plankit._RED,
+        }
+    )
+    goal = plankit.goal("on(red_box, table)", scene)
+    choices = ChoiceGenerator(scene, plankit.domain(), goal)
+    movable = np.array([k == "object" for k in scene.kind], float)
+    supports = {scene.names[c.support] for c in choices.candidates(movable) if c.support >= 0}
+    assert supports == {"table"}

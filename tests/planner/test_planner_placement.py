@@ -426,3 +426,25 @@ def test_place_on_open_table_puts_bottom_centre_where_told(x, y, lift):
     assert centre[:2].tolist() == pytest.approx([x, y], abs=1e-12)
     assert new_lo[2] == pytest.approx(TABLE_TOP, abs=1e-12)
     assert (new_hi - new_lo).tolist() == pytest.approx((hi[A] - lo[A]).tolist(), abs=1e-12)
+
+
+def test_nothing_rests_on_a_frame_top():
+    # A shelf frame (side walls, back) around a layer: its box top is no surface.
+    frame = ((-0.4, 0.3, TABLE_TOP), (0.4, 0.9, TABLE_TOP + 0.5))
+    layer = ((-0.38, 0.3, TABLE_TOP + 0.2), (0.38, 0.88, TABLE_TOP + 0.22))
+    lo, hi = boxes(frame, layer)
+    walls = np.array([True, True, False, False, True, True])
+    no = np.zeros(6, bool)
+    plain = Hosts(walls, no, no)
+    topless = Hosts(walls, no, no, np.array([False, False, False, False, True, False]))
+    top = TABLE_TOP + 0.5
+    assert settle(lo, hi, A, 0.0, 0.6, top, plain.hosts, plain.open_tops) == (
+        pytest.approx(top),
+        4,
+    )
+    assert settle(lo, hi, A, 0.0, 0.6, top, no, no, topless.topless) == (
+        pytest.approx(TABLE_TOP + 0.22),
+        5,
+    )
+    assert place(lo, hi, A, 0.0, 0.6, top, plain) is not None
+    assert place(lo, hi, A, 0.0, 0.6, top, topless) is None  # a 28 cm drop onto the layer

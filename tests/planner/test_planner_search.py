@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import plankit
 import pytest
 from plankit import (
     CLEAR_FIRST,
@@ -22,7 +23,10 @@ from plankit import (
 
 from neurosym.grounding import literal_probabilities
 from neurosym.lang.domain import default_domain
-from neurosym.planner.search import SearchConfig
+from neurosym.planner.choices import Choice
+from neurosym.planner.oracle import OracleSuccessor
+from neurosym.planner.placement import Hosts, place
+from neurosym.planner.search import BestFirstSearch, SearchConfig
 
 THRESHOLD = 0.5
 
@@ -217,3 +221,23 @@ def test_depth_and_cost_follow_the_parent():
         assert node.depth == parent.depth + 1
         assert node.cost == pytest.approx(parent.cost + cfg.step_cost)
         assert parent.expanded
+
+
+def test_proposals_the_boxes_accept_come_first():
+    # The tray is mostly taken: uniform spots on it are mostly blocked, kept ones are not.
+    top = plankit.TABLE_TOP
+    crate = ("object", "box", (0.1, 0.5, top + 0.02), (0.2, 0.74, top + 0.1))
+    s = plankit.make_scene(
+        {"table": plankit._TABLE, "tray": plankit._TRAY, "red_box": plankit._RED, "crate": crate}
+    )
+    domain = default_domain()
+    successor = OracleSuccessor(domain.relations, domain)
+    goal = plankit.goal("on(red_box, tray)", s)
+    planner = BestFirstSearch(successor, s, goal, domain, SearchConfig())
+    root = successor.initial(s)
+    planner.hosts = Hosts.of(s, domain, root.movable[0] >= 0.5)
+    red, tray = s.index("red_box"), s.index("tray")
+    params = planner._params(Choice("pick_place", red, tray), root, 0, 8)
+    lo, hi = root.lo[0], root.hi[0]
+    assert len(params) == 8
+    assert all(place(lo, hi, red, *p, planner.hosts) is not None for p in params)
