@@ -33,6 +33,7 @@ test-slow: setup
 bench: setup
 	$(BIN)/python benchmarks/skill_tracking.py
 	$(BIN)/python benchmarks/successor_throughput.py
+	$(BIN)/python benchmarks/planner_successor.py
 	$(BIN)/python benchmarks/memory_occlusion.py
 
 # The paper's Table I for every successor and planner, closed loop and object memory, on one
