@@ -107,7 +107,7 @@ def memory_rows(args: argparse.Namespace) -> tuple[str, float]:
     start = time.perf_counter()
     domain = default_domain()
     families = tuple(args.env.split(","))
-    tasks = occlusion_tasks(args.memory_tasks, args.seed, args.objects, families, domain)
+    tasks = occlusion_tasks(args.memory_tasks, args.memory_seed, args.objects, families, domain)
     successor = make_successor(str(args.erdt), domain)
     base = LoopConfig(max_steps=4, time_limit=60.0, search=SearchConfig(time_limit=5.0))
     results = evaluate_memory(tasks, successor, domain, memory_conditions(base))
@@ -130,6 +130,7 @@ def section(
     timing: str,
     chart: str,
     memory: tuple[str, float] | None,
+    args: argparse.Namespace,
 ) -> str:
     envs = ", ".join(settings.envs)
     lines = [
@@ -137,8 +138,9 @@ def section(
         "",
         "The paper's Table I: share of tasks whose goal holds on the world's full geometry after",
         "the plan, made from the first partial-view observation, was executed open loop in",
-        "physics (docs/benchmark.md). Cells: success rate [95 % Wilson interval]. Tasks need",
-        "k steps: k random purposeful skills on k different objects achieved the goal first.",
+        "physics (closed loop, replanning after every step, where the row says so;",
+        "docs/benchmark.md). Cells: success rate [95 % Wilson interval]. Tasks need k steps:",
+        "k random purposeful skills on k different objects achieved the goal first.",
         "",
         f"- command: `{command}`",
         f"- task set: k = {', '.join(map(str, settings.ks))}; {settings.n} tasks per k, "
@@ -166,7 +168,8 @@ def section(
             "environments, a 2-3 step witness in which a push or place hides an object, then a",
             "goal naming the hidden object; eRDTransformer + best-first, closed loop (at most 4",
             "steps), run three times per task: with the memory, with a memory that keeps lost",
-            f"objects where last seen, and without memory ({seconds / 60:.1f} min):",
+            f"objects where last seen, and without memory; world seeds from {args.memory_seed}",
+            f"({seconds / 60:.1f} min):",
             "",
             table,
             "",
@@ -206,6 +209,7 @@ def main() -> None:
     ap.add_argument("--no-closed-loop", dest="closed_loop", action="store_false",
                     help="skip eRDTransformer + best-first closed loop")
     ap.add_argument("--memory-tasks", type=int, default=60, help="occlusion tasks (0: skip)")
+    ap.add_argument("--memory-seed", type=int, default=1000, help="first occlusion world seed")
     ap.add_argument("--out", type=Path, default=Path("runs/bench-planning"))
     ap.add_argument("--results", type=Path, default=HERE / "RESULTS.md")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -259,17 +263,17 @@ def main() -> None:
     command = ".venv/bin/python benchmarks/planning.py " + " ".join(sys.argv[1:])
     chart = args.results.with_name("planning_success.png")
     plot_success(summaries, chart, title=f"{settings.split} objects, seed {settings.seed}")
+    memory = None
+    if args.memory_tasks > 0 and not model_problem(args.erdt, "erdt"):
+        memory = memory_rows(args)
+        print(memory[0], flush=True)
     timing = (
         f"this invocation {(time.perf_counter() - start) / 60:.1f} min wall-clock (task set "
         f"{(made - start) / 60:.1f} min, {args.workers} workers); the evaluations took "
         f"{task_seconds / 60:.1f} min of task time in all (per-task seconds summed, including "
         "results reused from an earlier run)"
     )
-    memory = None
-    if args.memory_tasks > 0 and not model_problem(args.erdt, "erdt"):
-        memory = memory_rows(args)
-        print(memory[0], flush=True)
-    text = section(summaries, notes, command.strip(), settings, timing, chart.name, memory)
+    text = section(summaries, notes, command.strip(), settings, timing, chart.name, memory, args)
     replace_section(args.results, text)
     print(text)
 
