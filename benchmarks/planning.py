@@ -5,10 +5,11 @@ eRDTransformer vs eRD-GNN vs the geometric oracle successor, each with
 best-first search, greedy CEM and random shooting; then eRDTransformer +
 best-first closed loop on the same tasks, and object memory on vs off on
 occlusion tasks (``neurosym.sim.occlusion``: goals that name an object the
-camera has lost).  A configuration whose model directory is missing is
-skipped with a note (the eRD-GNN is not shipped: ``neurosym train --arch gnn
---out runs/gnn`` makes it).  Writes the tables into the "## Planning success"
-section of benchmarks/RESULTS.md (replacing that section only) with the
+camera has lost).  The eRD-GNN baseline is benchmarks/models/gnn (trained on
+the default model's data, RESULTS.md "Default models" says how); a
+configuration whose model directory is missing is skipped with a note.
+Writes the tables into the "## Planning success" section of
+benchmarks/RESULTS.md (replacing that section only) with the
 command, seed, machine and date, and the chart next to it.  Tasks and
 per-task results live under ``--out``, so a rerun resumes.
 
@@ -201,7 +202,7 @@ def main() -> None:
     ap.add_argument("--objects", choices=("heldout", "train"), default="heldout")
     ap.add_argument("--seed", type=int, default=2, help="task set (and occlusion worlds) seed")
     ap.add_argument("--erdt", type=Path, default=default_model_dir(), help="eRDTransformer dir")
-    ap.add_argument("--gnn", type=Path, default=Path("runs/gnn"), help="eRD-GNN model directory")
+    ap.add_argument("--gnn", type=Path, default=HERE / "models/gnn", help="eRD-GNN model dir")
     ap.add_argument("--successors", type=lambda s: s.split(","), default=list(SUCCESSORS))
     ap.add_argument("--planners", type=lambda s: s.split(","), default=list(PLANNERS))
     ap.add_argument("--time-limit", type=float, default=10.0, help="seconds per plan")
