@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from placekit import balanced, collides, place, placement_free, push_to, settle
 from plankit import make_scene
 
 from neurosym.lang.domain import default_domain
@@ -30,12 +31,6 @@ from neurosym.planner.placement import (
     SNAP,
     WALL_INSET,
     Hosts,
-    balanced,
-    collides,
-    place,
-    placement_free,
-    push_to,
-    settle,
 )
 
 TABLE_TOP = 0.4

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import plankit
 import pytest
+from placekit import place
 from plankit import (
     CLEAR_FIRST,
     IMPOSSIBLE,
@@ -25,7 +26,7 @@ from neurosym.grounding import literal_probabilities
 from neurosym.lang.domain import default_domain
 from neurosym.planner.choices import Choice
 from neurosym.planner.oracle import OracleSuccessor
-from neurosym.planner.placement import Hosts, place
+from neurosym.planner.placement import Hosts
 from neurosym.planner.search import BestFirstSearch, SearchConfig
 
 THRESHOLD = 0.5
