@@ -183,7 +183,11 @@ class LatentSuccessor:
 def model_probabilities(
     scene: Scene, domain: Domain, model: str | None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Relation (S, S, R) and movable (S,) probabilities the model gives the scene."""
-    successor = LatentSuccessor.load(model, domain)
+    """Relation (S, S, R) and movable (S,) probabilities the model gives the scene.
+
+    The model's own, as ``neurosym check --grounding model`` reports them: not
+    discounted where the boxes disagree, which is the planner's business.
+    """
+    successor = LatentSuccessor.load(model, domain, check_geometry=False)
     pred = successor.initial(scene)
     return pred.relations[0].astype(np.float64), pred.movable[0].astype(np.float64)

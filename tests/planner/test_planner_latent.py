@@ -8,7 +8,7 @@ import plankit
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations
 from neurosym.planner.choices import ChoiceGenerator
-from neurosym.planner.latent import GEOMETRY_DISCOUNT, LatentSuccessor
+from neurosym.planner.latent import GEOMETRY_DISCOUNT, LatentSuccessor, model_probabilities
 
 
 def test_default_model_plans_a_one_step_goal():
@@ -104,3 +104,13 @@ def test_a_frame_is_no_support():
     movable = np.array([k == "object" for k in scene.kind], float)
     supports = {scene.names[c.support] for c in choices.candidates(movable) if c.support >= 0}
     assert supports == {"table"}
+
+
+def test_check_reports_the_models_own_probabilities():
+    scene = plankit.flat_scene()
+    domain = plankit.domain()
+    rel, _ = model_probabilities(scene, domain, None)
+    raw = LatentSuccessor.load(None, domain, check_geometry=False).initial(scene).relations[0]
+    planned = LatentSuccessor.load(None, domain).initial(scene).relations[0]
+    np.testing.assert_allclose(rel, raw, rtol=1e-6)
+    assert not np.allclose(rel, planned)
