@@ -233,51 +233,59 @@ class BestFirstSearch(Planner):
         self.tree.nodes.append(node)
         return node
 
-    def _params(self, choice: Choice, pred: Prediction, index: int, k: int) -> np.ndarray:
-        """k parameter vectors for the choice, those the boxes say can work first.
+    def _params(self, choices: list[Choice], pred: Prediction, index: int, k: int) -> np.ndarray:
+        """(len(choices) * k, D) parameters, k per choice in order, workable ones first.
 
-        Proposals are drawn :data:`OVERSAMPLE` times over and judged by the
-        cheap box checks (:mod:`neurosym.planner.placement`) before any goes
-        to the successor, so that a cluttered support still gets k workable
-        placements instead of k mostly blocked ones.
+        All choices share one skill.  Proposals are drawn :data:`OVERSAMPLE`
+        times over and judged by the cheap box checks
+        (:mod:`neurosym.planner.placement`), in one batch for the expansion,
+        before any goes to the successor, so that a cluttered support still
+        gets k workable placements instead of k mostly blocked ones.
         """
-        skill = self.domain.skills[choice.skill]
-        lo, hi = pred.lo[index], pred.hi[index]
-        frac = self.config.uniform_fraction
-        n = k * OVERSAMPLE
-        if choice.support >= 0:
-            params = place_proposals(
-                skill,
-                lo,
-                hi,
-                choice.target,
-                choice.support,
-                n,
-                self.rng,
-                frac,
-                may_contain=bool(self.may_contain[choice.support]),
-                open_top=bool(self.open_tops[choice.support]),
-            )
-        elif skill.param_names[:2] == ("dx", "dy"):
-            refs = goal_references(self.goal, choice.target)
-            params = push_proposals(skill, lo, hi, choice.target, refs, n, self.rng, frac)
-        else:
+        skill = self.domain.skills[choices[0].skill]
+        places = choices[0].support >= 0
+        if not places and skill.param_names[:2] != ("dx", "dy"):
             low, high = skill.bounds
-            return self.rng.uniform(low, high, size=(k, len(low)))
-        works = self._workable(choice, lo, hi, params)
-        return params[np.argsort(~works, kind="stable")[:k]]
+            return self.rng.uniform(low, high, size=(len(choices) * k, len(low)))
+        lo, hi = pred.lo[index], pred.hi[index]
+        frac, n = self.config.uniform_fraction, k * OVERSAMPLE
+        drawn = []
+        for c in choices:
+            if places:
+                drawn.append(
+                    place_proposals(
+                        skill,
+                        lo,
+                        hi,
+                        c.target,
+                        c.support,
+                        n,
+                        self.rng,
+                        frac,
+                        may_contain=bool(self.may_contain[c.support]),
+                        open_top=bool(self.open_tops[c.support]),
+                    )
+                )
+            else:
+                refs = goal_references(self.goal, c.target)
+                drawn.append(push_proposals(skill, lo, hi, c.target, refs, n, self.rng, frac))
+        params = np.concatenate(drawn)
+        targets = np.repeat([c.target for c in choices], n)
+        works = self._workable(places, targets, lo, hi, params).reshape(len(choices), n)
+        keep = np.argsort(~works, axis=1, kind="stable")[:, :k]
+        picked = params.reshape(len(choices), n, -1)[np.arange(len(choices))[:, None], keep]
+        return picked.reshape(len(choices) * k, -1)
 
     def _workable(
-        self, choice: Choice, lo: np.ndarray, hi: np.ndarray, params: np.ndarray
+        self, places: bool, targets: np.ndarray, lo: np.ndarray, hi: np.ndarray, params: np.ndarray
     ) -> np.ndarray:
-        """(n,) which of the parameter vectors the box checks accept."""
+        """(n,) which of the parameter vectors (placements, or pushes) the box checks accept."""
         n = len(params)
         los, his = np.broadcast_to(lo, (n, *lo.shape)), np.broadcast_to(hi, (n, *hi.shape))
-        o = np.full(n, choice.target)
-        if choice.support >= 0:
-            z = params[:, 2]
-            return place_batch(los, his, o, params[:, 0], params[:, 1], z, self.hosts)[0]
-        return push_batch(los, his, o, params[:, 0], params[:, 1], self.hosts)[0]
+        if places:
+            x, y, z = params[:, 0], params[:, 1], params[:, 2]
+            return place_batch(los, his, targets, x, y, z, self.hosts)[0]
+        return push_batch(los, his, targets, params[:, 0], params[:, 1], self.hosts)[0]
 
     def _evaluate(
         self, pred: Prediction, index: int, batch: ActionBatch, clock: Clock
@@ -309,12 +317,11 @@ class BestFirstSearch(Planner):
             by_skill.setdefault(choice.skill, []).append(choice)
         generated = []  # (score, order, action, prediction, position, heuristic)
         for skill_name, choices in by_skill.items():
-            params = [self._params(c, pred, index, k) for c in choices]
             batch = ActionBatch(
                 skill_name,
                 np.repeat([c.target for c in choices], k),
                 np.repeat([c.support for c in choices], k),
-                np.concatenate(params).reshape(len(choices) * k, -1),
+                self._params(choices, pred, index, k),
             )
             for _ in range(self.config.refine):
                 batch = self._refine(batch, choices, pred, index, clock)

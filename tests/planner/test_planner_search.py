@@ -238,7 +238,7 @@ def test_proposals_the_boxes_accept_come_first():
     root = successor.initial(s)
     planner.hosts = Hosts.of(s, domain, root.movable[0] >= 0.5)
     red, tray = s.index("red_box"), s.index("tray")
-    params = planner._params(Choice("pick_place", red, tray), root, 0, 8)
+    params = planner._params([Choice("pick_place", red, tray)], root, 0, 8)
     lo, hi = root.lo[0], root.hi[0]
     assert len(params) == 8
     assert all(place(lo, hi, red, *p, planner.hosts) is not None for p in params)
