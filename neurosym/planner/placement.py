@@ -84,9 +84,6 @@ class Hosts:
         )
 
 
-_INF = np.inf
-
-
 def _others(lo: np.ndarray, o: np.ndarray) -> np.ndarray:
     """(B, S): the observed segments other than each row's object."""
     mask = ~np.isnan(lo[..., 0])
@@ -127,8 +124,8 @@ def settle_batch(
     on_top = hi[..., 2] <= zc + SNAP
     if topless is not None:
         on_top &= ~topless[None]
-    height = np.where(into, lo[..., 2] + CONTAINER_FLOOR, np.where(on_top, hi[..., 2], -_INF))
-    height = np.where(over, height, -_INF)
+    height = np.where(into, lo[..., 2] + CONTAINER_FLOOR, np.where(on_top, hi[..., 2], -np.inf))
+    height = np.where(over, height, -np.inf)
     best = np.argmax(height, axis=1)
     top = height[rows, best]
     carried = top > 0.0
@@ -163,7 +160,9 @@ def collides_batch(
     return np.any(hit & ~within & _others(lo, o), axis=1)
 
 
-def _moved(lo: np.ndarray, hi: np.ndarray, o: np.ndarray, new_lo: np.ndarray):
+def _moved(
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, new_lo: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Copies of the boxes with each row's object moved to ``new_lo`` (size kept)."""
     rows = np.arange(len(o))
     size = hi[rows, o] - lo[rows, o]
@@ -200,7 +199,7 @@ def placement_free_batch(
     # The corridor: from in front of the overhead part to the spot, at the spot's height.
     # Only objects block it (furniture it passes was already cleared by the spot test
     # and its boxes, a shelf frame's say, enclose the corridor without touching it).
-    start = np.where(overhead, lo[..., 1], _INF).min(axis=1) - size[:, 1] - ENTRY_MARGIN
+    start = np.where(overhead, lo[..., 1], np.inf).min(axis=1) - size[:, 1] - ENTRY_MARGIN
     c_lo = np.stack([lo_o[:, 0], np.minimum(start, lo_o[:, 1]), lo_o[:, 2]], axis=1)[:, None]
     c_hi = np.stack([hi_o[:, 0], hi_o[:, 1], hi_o[:, 2] - HEADROOM], axis=1)[:, None]
     objects = others if walls is None else others & ~walls[None]
