@@ -20,6 +20,7 @@ from neurosym.closed_loop import LoopConfig
 from neurosym.lang.domain import default_domain
 from neurosym.planner.registry import make_successor
 from neurosym.planner.search import SearchConfig
+from neurosym.planner.threads import use_planning_threads
 from neurosym.sim.occlusion import (
     FAMILIES,
     TaskResult,
@@ -48,6 +49,7 @@ def main() -> None:
     tasks = occlusion_tasks(args.tasks, args.seed, args.split, families, domain)
     built = time.perf_counter() - start
     print(f"{len(tasks)} tasks ({args.split} objects, {', '.join(families)}) in {built:.1f} s")
+    use_planning_threads()
     successor = make_successor(args.model, domain)
     base = LoopConfig(
         max_steps=args.max_steps,

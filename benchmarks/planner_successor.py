@@ -24,6 +24,7 @@ from neurosym.lang.domain import default_domain
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.latent import LatentSuccessor
 from neurosym.planner.proposals import place_proposals
+from neurosym.planner.threads import use_planning_threads
 from neurosym.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,8 +53,9 @@ def main() -> None:
     args = ap.parse_args()
     domain = default_domain()
     scene = load_scene(args.scene)
-    full = LatentSuccessor.load(None, domain, threads=args.threads)
-    checks_only = LatentSuccessor.load(None, domain, threads=args.threads, check_geometry=False)
+    use_planning_threads(args.threads)
+    full = LatentSuccessor.load(None, domain)
+    checks_only = LatentSuccessor.load(None, domain, check_geometry=False)
     root = full.initial(scene)
     checks_only.initial(scene)
     batch = placements(scene, root, domain, args.batch, np.random.default_rng(0))

@@ -14,6 +14,7 @@ from neurosym.lang.domain import default_domain, load_domain
 from neurosym.lang.syntax import read_source
 from neurosym.planner.registry import PLANNERS, make_successor
 from neurosym.planner.search import SearchConfig
+from neurosym.planner.threads import use_planning_threads
 from neurosym.scene import load_scene
 
 
@@ -79,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         planner=args.planner,
         search=search,
     )
+    use_planning_threads()
     successor = make_successor(args.model, domain)
     log = EpisodeLog(args.log) if args.log else None
     with SimExecutor.from_scene(scene) as executor:

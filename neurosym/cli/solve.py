@@ -24,6 +24,7 @@ from neurosym.planner.export import goal_text, summary, to_dot, to_html, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
+from neurosym.planner.threads import use_planning_threads
 from neurosym.planner.tree import load_tree
 from neurosym.scene import Scene, load_scene
 
@@ -115,6 +116,7 @@ def remember(
 def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
     scene = load_scene(args.scene)
     domain = load_domain(args.domain) if args.domain else default_domain()
+    use_planning_threads()
     successor = make_successor(args.model, domain)
     if args.executed and not args.memory:
         raise NeurosymError("--executed says how remembered objects moved; it needs --memory.")

@@ -40,12 +40,6 @@ def resolve_model_dir(model: str | os.PathLike | None) -> str:
 #: Share of a relation's probability kept where the predicted boxes contradict it.
 GEOMETRY_DISCOUNT = 0.5
 
-#: Torch threads while planning.  A search's batches are a few hundred states, and
-#: torch's CPU threads spin-wait for each other: with a second job on a 2-core
-#: machine, 2 threads measured 10x slower than 1 (benchmarks/RESULTS.md).
-PLANNING_THREADS = 1
-
-
 class LatentSuccessor:
     name = "model"
 
@@ -53,7 +47,6 @@ class LatentSuccessor:
         self,
         model,
         domain: Domain,
-        threads: int | None = PLANNING_THREADS,
         check_geometry: bool = True,
     ) -> None:
         self.model = model
@@ -67,15 +60,12 @@ class LatentSuccessor:
         self.root_centre: np.ndarray | None = None
         self.known_movable: np.ndarray | None = None
         self.hosts: Hosts | None = None
-        if threads:
-            torch.set_num_threads(threads)
 
     @classmethod
     def load(
         cls,
         model: str | None,
         domain: Domain,
-        threads: int | None = PLANNING_THREADS,
         check_geometry: bool = True,
     ) -> LatentSuccessor:
         path = resolve_model_dir(model)
@@ -86,7 +76,7 @@ class LatentSuccessor:
                 f"{path}: the model has no dynamics for skill(s) {', '.join(unknown)} of domain "
                 f"{domain.name!r}; it knows {', '.join(sorted(net.config.skills))}."
             )
-        instance = cls(net, domain, threads, check_geometry)
+        instance = cls(net, domain, check_geometry)
         instance.name = f"model:{net.config.arch}"
         return instance
 
