@@ -19,6 +19,21 @@ from neurosym.planner.actions import Action
 TREE_FORMAT = "neurosym-search-tree/1"
 
 
+@dataclass(frozen=True)
+class Rejection:
+    """One proposal the geometry turned down at an expansion, kept so a user can see why.
+
+    ``reason`` is a short identifier of the check that failed ("occupied", "corridor",
+    "overhang", ...); the renderers show any string.
+    """
+
+    skill: str
+    target: int
+    support: int
+    params: tuple[float, ...]
+    reason: str
+
+
 @dataclass
 class Node:
     id: int
@@ -32,6 +47,10 @@ class Node:
     priority: float
     goal: bool = False
     expanded: bool = False
+    # Proposals the geometry rejected at this node's expansion: reason -> count, and a few
+    # examples with their parameters (the why behind a placement the search passed over).
+    rejected: dict[str, int] = field(default_factory=dict)
+    rejected_examples: list[Rejection] = field(default_factory=list)
     ref: Any = field(default=None, repr=False, compare=False)  # (Prediction, index)
 
 
