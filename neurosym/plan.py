@@ -35,6 +35,18 @@ class PlanStep:
 
 
 @dataclass(frozen=True)
+class StepOutcome:
+    """What an executor reports of one step: did it complete, and if not, why.
+
+    Here, beside the step, so that executors (the simulator, a robot) and the
+    closed loop share it without importing each other.
+    """
+
+    ok: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
 class Plan:
     goal: str
     found: bool
@@ -49,9 +61,17 @@ class Plan:
             "stats": self.stats,
         }
 
+    def to_json(self) -> str:
+        """The plan as the text of a plan.json file."""
+        return json.dumps(self.as_json(), indent=2) + "\n"
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write plan.json atomically (a reader never sees half a plan)."""
+        write_text(path, self.to_json())
+
 
 def save_plan(plan: Plan, path: str | os.PathLike) -> None:
-    write_text(path, json.dumps(plan.as_json(), indent=2) + "\n")
+    plan.save(path)
 
 
 def _step_error(path: str, k: int, message: str) -> NeurosymError:

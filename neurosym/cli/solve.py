@@ -6,7 +6,9 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 
+from neurosym.api import Planner, Solution
 from neurosym.atomic import write_text
 from neurosym.closed_loop import movability, require_seen
 from neurosym.errors import NeurosymError
@@ -20,11 +22,10 @@ from neurosym.memory import (
     save_memory,
 )
 from neurosym.plan import Plan, load_plan, save_plan
-from neurosym.planner.export import goal_text, summary, to_dot, to_html, to_plan
-from neurosym.planner.registry import PLANNERS, make_successor, planner_class
+from neurosym.planner.export import summary, to_dot, to_html
+from neurosym.planner.registry import PLANNERS
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
-from neurosym.planner.threads import use_planning_threads
 from neurosym.planner.tree import load_tree
 from neurosym.scene import Scene, load_scene
 
@@ -113,20 +114,15 @@ def remember(
     return memory, observed_only(augmented)
 
 
-def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
-    scene = load_scene(args.scene)
-    domain = load_domain(args.domain) if args.domain else default_domain()
-    use_planning_threads()
-    successor = make_successor(args.model, domain)
+def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, Solution]:
+    """The Python API's pipeline (:class:`neurosym.api.Planner`) with the memory file around it."""
     if args.executed and not args.memory:
         raise NeurosymError("--executed says how remembered objects moved; it needs --memory.")
-    memory = None
-    if args.memory:
-        memory, scene = remember(args, scene, successor, domain)
-    goal = load_goal(args.goal, scene, domain, movable=movability(scene, successor))
-    for note in goal.notes:
-        print(note.render(), file=sys.stderr)
-    config = SearchConfig(
+    scene = load_scene(args.scene)  # a bad scene is reported before the model loads
+    planner = Planner(
+        args.domain,
+        args.model,
+        planner=args.planner,
         max_nodes=args.max_nodes,
         max_depth=args.max_depth,
         time_limit=args.time_limit,
@@ -135,13 +131,16 @@ def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, object]:
         threshold=args.threshold,
         seed=args.seed,
     )
-    result = planner_class(args.planner)(successor, scene, goal, domain, config).run()
-    result.stats["planner"] = args.planner
-    result.stats["successor"] = successor.name
-    plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
+    memory = None
+    if args.memory:
+        memory, scene = remember(args, scene, planner.successor, planner.domain)
+    goal = planner.compile(Path(args.goal), scene)  # a file, whatever its name looks like
+    for note in goal.notes:
+        print(note.render(), file=sys.stderr)
+    solution = planner.search(scene, goal)
     if memory is not None:
         save_memory(memory, args.memory)
-    return scene, goal, plan, result
+    return scene, goal, solution.plan, solution
 
 
 def run_solve(args: argparse.Namespace) -> int:
