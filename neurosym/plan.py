@@ -1,4 +1,4 @@
-"""``plan.json``: DESIGN.md's plan format, written by the planner and read by executors.
+"""``plan.json`` (docs/formats.md), written by the planner and read by executors.
 
 A plan travels to programs that are not neurosym (a robot's controller), so
 reading one checks it thoroughly against the scene and the domain and names
@@ -10,10 +10,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, field
 
 from neurosym.atomic import write_text
 from neurosym.errors import NeurosymError
+from neurosym.jsonfile import read_json
 from neurosym.lang.domain import Domain
 
 
@@ -83,7 +85,7 @@ def parse_plan(
 ) -> Plan:
     """Validate a decoded plan.json against the domain (and the scene's names)."""
     if not isinstance(data, dict) or not isinstance(data.get("steps"), list):
-        raise NeurosymError(f"{path}: a plan is a JSON object with a list 'steps' (DESIGN.md).")
+        raise NeurosymError(f"{path}: a plan is a JSON object with a list 'steps' (docs/formats.md, \"plan.json\").")
     steps = []
     for k, raw in enumerate(data["steps"]):
         if not isinstance(raw, dict):
@@ -134,23 +136,30 @@ def parse_plan(
     )
 
 
+def plan_file(path: str) -> str:
+    """The file of ``PLAN.json[:STEPS]``."""
+    return path.rpartition(":")[0] if ":" in os.path.basename(path) else path
+
+
 def load_plan(path: str, domain: Domain, names: tuple[str, ...] | None = None) -> Plan:
-    """Read plan.json; ``path:N`` keeps only the first N steps (for a robot loop)."""
+    """Read plan.json; ``path:N`` keeps only the first N steps (for a robot loop).
+
+    N past the plan's end is an error: the caller believes steps ran that the
+    plan does not have.
+    """
     limit = None
-    base = path
-    if ":" in os.path.basename(path):
-        base, _, tail = path.rpartition(":")
-        if not tail.isdigit():
+    base = plan_file(path)
+    if base != path:
+        tail = path[len(base) + 1 :]
+        if not re.fullmatch(r"[0-9]+", tail):
             raise NeurosymError(f"{path}: expected PLAN.json or PLAN.json:STEPS with a number.")
-        limit = int(tail)
-    try:
-        with open(base, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as exc:
-        raise NeurosymError(f"{base}: cannot read the plan ({exc.strerror}).") from None
-    except json.JSONDecodeError as exc:
-        raise NeurosymError(f"{base}: not JSON (line {exc.lineno}: {exc.msg}).") from None
-    plan = parse_plan(data, base, domain, names)
+        limit = int(tail) if len(tail) <= 18 else math.inf  # any longer is past every plan
+    plan = parse_plan(read_json(base, "plan"), base, domain, names)
     if limit is not None:
+        if limit > len(plan.steps):
+            raise NeurosymError(
+                f"{path}: asks for {tail} steps but the plan has {len(plan.steps)}; "
+                f"STEPS is at most {len(plan.steps)}."
+            )
         plan = Plan(plan.goal, plan.found, plan.steps[:limit], plan.stats)
     return plan

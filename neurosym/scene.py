@@ -1,4 +1,4 @@
-"""Scenes: DESIGN.md's ``.npz`` format, validated, plus the per-segment sampling
+"""Scenes: the ``.npz`` format of docs/formats.md, validated, plus the per-segment sampling
 the encoder needs.
 
 A scene file comes from outside (a robot, a colleague's simulator), so it is
@@ -10,8 +10,10 @@ the key and what was expected.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -106,7 +108,7 @@ def _unicode_tuple(path: str, data: dict, key: str, count: int | None) -> tuple[
 
 
 def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
-    """Build a Scene from raw arrays, checking DESIGN.md's format."""
+    """Build a Scene from raw arrays, checking the scene format."""
     for key in REQUIRED_KEYS:
         if key not in data:
             raise _fail(path, f"missing key '{key}' (a scene needs {', '.join(REQUIRED_KEYS)}).")
@@ -157,42 +159,106 @@ def validate(data: dict[str, np.ndarray], path: str = "<scene>") -> Scene:
     return Scene(points, segment, names, rgb, kind, types, extra, path)
 
 
+#: Most arrays one ``.npz`` may hold; scenes and memories have about fifteen keys.
+MAX_NPZ_MEMBERS = 256
+
+
 def read_npz(
     path: str, cap: int, what: str, fail: Callable[[str, str], NeurosymError]
 ) -> dict[str, np.ndarray]:
     """The arrays of an untrusted ``.npz``, without unpickling and within a size cap.
 
     ``fail(path, message)`` makes the caller's error (its message names the file
-    kind); anything that goes wrong parsing the bytes is the file's fault.
+    kind).  Every member's ``.npy`` header is read and checked before its array
+    is allocated, so a small file whose header claims a terabyte is refused
+    for what it is; anything else that goes wrong parsing the bytes is the
+    file's fault too.
     """
     try:
         size = os.path.getsize(path)
+        with open(path, "rb") as fh:
+            head = fh.read(8)
     except OSError as exc:
         raise fail(path, f"cannot read the {what} file ({exc.strerror}).") from None
     if size > cap:
         raise fail(path, f"file is {size} bytes, over the {cap}-byte cap for {what} files.")
+    if head.startswith(b"\x93NUMPY"):
+        raise fail(path, "it holds a single .npy array, not an .npz archive of named arrays.")
+    if not head.startswith(b"PK"):
+        looks = "a text file" if _looks_like_text(head) else "some other binary file"
+        what_npz = "an .npz archive (a zip of .npy arrays, as np.savez writes)"
+        raise fail(path, f"it is not {what_npz} but {looks}.")
     try:
-        loaded = np.load(path, allow_pickle=False)
-        if not isinstance(loaded, np.lib.npyio.NpzFile):
-            raise fail(path, "it holds a single .npy array, not an .npz archive of named arrays.")
-        with loaded as npz:
-            # The cap also bounds what the archive unpacks to (zipfile never inflates
-            # a member past its declared size), so a small file cannot be a zip bomb.
-            unpacked = sum(info.file_size for info in npz.zip.infolist())
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            if len(members) > MAX_NPZ_MEMBERS:
+                raise fail(path, f"it holds {len(members)} arrays, over the cap {MAX_NPZ_MEMBERS}.")
+            # zipfile never inflates a member past its declared size, so the declared
+            # sizes bound what a small file can unpack to: it cannot be a zip bomb.
+            unpacked = sum(info.file_size for info in members)
             if unpacked > cap:
                 raise fail(path, f"it unpacks to {unpacked} bytes, over the {cap}-byte cap.")
-            data = {k: npz[k] for k in npz.files}
+            return {_key(info): _read_member(archive, info, path, fail) for info in members}
     except NeurosymError:
         raise
     except Exception as exc:  # parsing untrusted bytes: any failure is the file's fault
         # zipfile and numpy raise many kinds on damaged input (BadZipFile, zlib.error,
-        # NotImplementedError, MemoryError for an absurd header shape, SyntaxError, ...).
+        # EOFError, NotImplementedError, ValueError from a malformed header, ...).
         reason = f"{type(exc).__name__}: {exc}"
-        raise fail(path, f"it is not an .npz without pickled objects ({reason}).") from None
-    for key, value in data.items():
-        if not isinstance(value, np.ndarray):  # NpzFile hands back raw bytes for non-.npy members
-            raise fail(path, f"key '{key}' is not a .npy array.")
-    return data
+        raise fail(path, f"it is not a readable .npz archive ({reason}).") from None
+
+
+def _looks_like_text(head: bytes) -> bool:
+    return all(32 <= b < 127 or b in b"\t\r\n" for b in head)
+
+
+def _key(info: zipfile.ZipInfo) -> str:
+    return info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+
+
+def _read_member(
+    archive: zipfile.ZipFile,
+    info: zipfile.ZipInfo,
+    path: str,
+    fail: Callable[[str, str], NeurosymError],
+) -> np.ndarray:
+    """One ``.npy`` member, its header checked against the bytes the archive holds for it."""
+    key = _key(info)
+    if not info.filename.endswith(".npy"):
+        raise fail(path, f"archive member {info.filename!r} is not a .npy array.")
+    with archive.open(info) as member:
+        try:
+            version = np.lib.format.read_magic(member)
+            if version == (1, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_1_0(member)
+            elif version == (2, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_2_0(member)
+            else:
+                raise ValueError(f".npy format version {version}; 1.0 or 2.0 needed")
+        except (ValueError, EOFError, SyntaxError, TypeError) as exc:
+            reason = f"{type(exc).__name__}: {exc}"
+            raise fail(path, f"key '{key}' has no readable .npy header ({reason}).") from None
+        if dtype.hasobject:
+            raise fail(
+                path,
+                f"key '{key}' holds pickled Python objects (dtype {dtype}); only plain arrays "
+                "are read from untrusted files.",
+            )
+        nbytes = math.prod(shape) * dtype.itemsize
+        if nbytes > info.file_size:
+            raise fail(
+                path,
+                f"key '{key}': its header declares a {dtype} array of shape {shape} "
+                f"({nbytes} bytes), but the archive holds only {info.file_size} bytes for it.",
+            )
+        buffer = bytearray(nbytes)
+        got = member.readinto(buffer)
+        if got != nbytes or member.read(1):  # reading to the end also checks the CRC
+            raise fail(
+                path, f"key '{key}' holds {got} data bytes where its header declares {nbytes}."
+            )
+    order = "F" if fortran else "C"
+    return np.frombuffer(buffer, dtype).reshape(shape, order=order)
 
 
 def load_scene(path: str | os.PathLike) -> Scene:
@@ -288,3 +354,40 @@ def sample_segments(
         if len(pts):
             local[i], cent[i] = centred(sample_points(pts, n, rng))
     return local, cent, scene.observed
+
+
+#: Points per segment kept for planning.  The encoder sees 128 farthest-point samples of
+#: each segment and the planner one box, so a denser segment only costs time: a table
+#: scene tiled to 2,000,000 points spent 9 s of a 5 s budget sampling them.
+PLANNING_POINTS_PER_SEGMENT = 20_000
+
+
+def limit_points(
+    scene: Scene, budget: int = PLANNING_POINTS_PER_SEGMENT, seed: int = 0
+) -> tuple[Scene, str | None]:
+    """The scene with every segment above ``budget`` points thinned to ``budget``.
+
+    Points are drawn uniformly without replacement (seeded, so a plan repeats)
+    and kept in file order; the note says what was thinned, None when nothing was.
+    """
+    counts = scene.point_counts
+    over = np.flatnonzero(counts > budget)
+    if not len(over):
+        return scene, None
+    rng = np.random.default_rng(seed)
+    keep = np.ones(len(scene.points), bool)
+    for i in over:
+        own = np.flatnonzero(scene.segment == i)
+        keep[own] = False
+        keep[rng.choice(own, budget, replace=False)] = True
+    rgb = scene.rgb[keep] if scene.rgb is not None else None
+    thinned = Scene(
+        scene.points[keep], scene.segment[keep], scene.names, rgb, scene.kind, scene.types,
+        scene.extra, scene.path,
+    )
+    listed = ", ".join(f"{scene.names[i]} ({counts[i]})" for i in over)
+    note = (
+        f"{scene.path or '<scene>'}: note: {len(over)} segment(s) have more than {budget} points "
+        f"and were thinned to {budget} at random for planning: {listed}."
+    )
+    return thinned, note

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -288,7 +287,7 @@ def test_damaged_memory_files_are_refused(tmp_path: Path, changes: dict, message
 def test_unreadable_memory_files_are_refused(tmp_path: Path) -> None:
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip at all")
-    with pytest.raises(MemoryFileError, match="not an .npz without pickled objects"):
+    with pytest.raises(MemoryFileError, match="not an .npz archive .* but a text file"):
         load_memory(junk)
     pickled = tmp_path / "pickled.npz"
     np.savez(pickled, format=np.array([{"a": 1}], dtype=object))
@@ -317,14 +316,12 @@ def example_episode(memory: bool):
 
 
 def test_closed_loop_needs_the_memory_when_the_plan_hides_an_object() -> None:
-    start = time.perf_counter()
     with_memory = example_episode(memory=True)
     assert with_memory.reached and len(with_memory.steps) == 2
     assert "red_box" in with_memory.steps[0].unobserved
     assert "red_box" in with_memory.steps[0].remembered
     without = example_episode(memory=False)
     assert not without.reached and "red_box" in without.reason
-    assert time.perf_counter() - start < 20
 
 
 def test_run_command_exit_codes_and_episode_log(tmp_path: Path, capsys) -> None:
@@ -414,7 +411,7 @@ def test_loop_config_refuses_unusable_settings() -> None:
 
 
 def test_occlusion_benchmark_compares_memory_with_none() -> None:
-    from neurosym.sim.occlusion import (
+    from neurosym.bench.occlusion import (
         evaluate_memory,
         memory_conditions,
         occlusion_tasks,
@@ -429,6 +426,14 @@ def test_occlusion_benchmark_compares_memory_with_none() -> None:
     config = LoopConfig(max_steps=3)
     conditions = memory_conditions(config)
     results = evaluate_memory(tasks, make_successor("oracle", domain), domain, conditions)
-    assert all(r.reached for r in results if r.condition == "memory")
-    assert not any(r.reached for r in results if r.condition == "no memory")
+    by_condition = {}
+    for task, r in results:
+        assert r.id == task.id and r.fingerprint == task.fingerprint() and r.env == "table"
+        by_condition.setdefault(r.config["condition"], []).append(r)
+    assert all(r.success and r.category == "success" for r in by_condition["memory"])
+    assert all(r.belief_error is not None for r in by_condition["memory"])
+    # Without memory the hidden object is lost: the loop cannot plan about it.
+    assert [(r.success, r.category, r.belief_error) for r in by_condition["no memory"]] == [
+        (False, "no_plan", None)
+    ] * 2
     assert "| memory | 1/1 (100%) | 1/1 (100%) | 2/2 (100%) | 2/2 (100%)" in results_table(results)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from collections.abc import Sequence
 
 from neurosym import __version__
@@ -47,8 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    started = time.monotonic()  # before the sub-commands' imports: they are start-up too
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.started = started
     try:
         status = int(args.handler(args))
         sys.stdout.flush()  # a closed pipe (`| head`) shows here, not at interpreter exit

@@ -13,7 +13,9 @@ import os
 import platform
 from pathlib import Path
 
+from neurosym.cli.engine_args import RunSummary, add_ray_argument, open_engine
 from neurosym.errors import NeurosymError
+from neurosym.outputs import check_outputs
 
 FAMILIES = ("shelf", "table", "drawer")
 
@@ -50,6 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--objects", choices=("heldout", "train"), default="heldout")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--out", required=True, help="task-set folder")
+    t.add_argument("--workers", type=int, default=1, help="processes (one per core)")
+    add_ray_argument(t)
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(handler=run_tasks)
 
@@ -72,6 +76,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     e.add_argument("--closed-loop", action="store_true", help="replan after every step")
     e.add_argument("--workers", type=int, default=1, help="processes (one per core)")
+    add_ray_argument(e)
     e.add_argument("--time-limit", type=float, default=10.0, help="seconds per planning call")
     e.add_argument("--max-depth", type=int, help="steps per plan (default: 4, or the longest task)")
     e.add_argument("--seed", type=int, default=0, help="planner seed")
@@ -96,18 +101,13 @@ def _bar(quiet: bool, desc: str, unit: str):
 def run_tasks(args: argparse.Namespace) -> int:
     from neurosym.bench.tasks import TaskSettings, generate_tasks
 
+    check_outputs([], {}, folders={"--out": args.out})
     settings = TaskSettings(args.k, args.n, args.env, args.objects, args.seed)
-    bar = _bar(args.quiet, "tasks", "task")(len(settings.slots()))
-
-    def progress(slots):
-        for slot in slots:
-            yield slot
-            bar.update()
-
-    try:
-        tasks = generate_tasks(args.out, settings, progress=progress)
-    finally:
-        bar.close()
+    with open_engine(args.workers, args.ray) as engine, RunSummary(engine, "tasks") as run:
+        tasks = generate_tasks(
+            args.out, settings, progress=run.counting(_bar(args.quiet, "tasks", "task")),
+            engine=engine,
+        )
     counts = {k: sum(t.k == k for t in tasks.tasks) for k in settings.ks}
     shown = ", ".join(f"{n} with k={k}" for k, n in counts.items())
     print(f"{len(tasks.tasks)} tasks in {tasks.folder} ({shown}); index {tasks.folder}/tasks.json")
@@ -149,13 +149,18 @@ def run_eval(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else tasks.folder / "results" / f"{config.label}.json"
     if out.suffix != ".json":
         raise NeurosymError(f"--out {out}: the summary is JSON; give a path ending in .json.")
-    results = evaluate(
-        tasks,
-        config,
-        out.with_suffix(""),
-        workers=args.workers,
-        progress=_bar(args.quiet, "eval", "task"),
+    check_outputs(
+        [args.tasks], {"--out": out, "chart": out.with_suffix(".png")},
+        folders={"results": out.with_suffix("")},
     )
+    with open_engine(args.workers, args.ray) as engine, RunSummary(engine, "tasks") as run:
+        results = evaluate(
+            tasks,
+            config,
+            out.with_suffix(""),
+            progress=run.counting(_bar(args.quiet, "eval", "task")),
+            engine=engine,
+        )
     summary = summarize(config.label, results)
     record = {
         "format": "neurosym.bench-summary/1",

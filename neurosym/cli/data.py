@@ -67,7 +67,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_collect(args: argparse.Namespace) -> int:
+    from neurosym.outputs import check_outputs
     from neurosym.sim.collect import CollectSettings, collect
+
+    check_outputs([], {}, folders={"--out": args.out})
 
     for name in ("episodes", "steps", "workers", "points", "episodes_per_shard"):
         if getattr(args, name) < 1:

@@ -12,6 +12,7 @@ from neurosym.closed_loop import REPLAN_MODES, EpisodeLog, LoopConfig, run_close
 from neurosym.errors import GoalError
 from neurosym.lang.domain import default_domain, load_domain
 from neurosym.lang.syntax import read_source
+from neurosym.outputs import check_outputs
 from neurosym.planner.registry import PLANNERS, make_successor
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.threads import use_planning_threads
@@ -62,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from neurosym.sim.executor import SimExecutor
 
+    check_outputs([args.scene, args.goal, args.domain], {}, folders={"--log": args.log})
     scene = load_scene(args.scene)
     domain = load_domain(args.domain) if args.domain else default_domain()
     source = read_source(args.goal, GoalError, "goal")

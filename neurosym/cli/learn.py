@@ -54,7 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_train(args: argparse.Namespace) -> int:
     from neurosym.model.train import train
+    from neurosym.outputs import check_outputs
 
+    check_outputs([args.data], {}, folders={"--out": args.out})
     try:
         overrides = json.loads(args.model_json)
     except json.JSONDecodeError as exc:
@@ -88,7 +90,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from neurosym.model.checkpoint import load_model
     from neurosym.model.data import load_episodes
     from neurosym.model.evaluate import evaluate_episodes, format_confusion, format_report
+    from neurosym.outputs import check_outputs
 
+    check_outputs([args.run, args.data], {"--out": args.out})
     model = load_model(args.run)
     manifest, episodes = load_episodes(args.data)
     if manifest.relations != model.config.relations:

@@ -7,6 +7,7 @@ import sys
 from dataclasses import replace
 
 from neurosym.errors import NeurosymError
+from neurosym.outputs import check_outputs
 from neurosym.scene import Scene, load_scene, save_scene
 from neurosym.sensors.rgbd import DEPTH_SCALE
 
@@ -29,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     rgbd = scene_sub.add_parser(
         "from-rgbd",
         help="make a scene from a depth image, an instance mask and the camera calibration",
-        description="Back-project the masked pixels of a depth image into DESIGN.md's world "
+        description="Back-project the masked pixels of a depth image into the world "
         "frame and clean each segment's cloud (statistical outlier removal). Conventions "
         "(OpenCV pixels and camera axes: x right, y down, z forward; camera-to-world "
         "extrinsics) are in docs/real-robot.md.",
@@ -80,6 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_scene_new(args: argparse.Namespace) -> int:
     from neurosym.sim.scenes import generate_world, observe
 
+    check_outputs([], {"--out": args.out})
     with generate_world(args.env, args.seed, args.split, args.objects) as world:
         scene, labels = observe(world)
     save_scene(scene, args.out)
@@ -104,6 +106,8 @@ def run_scene_from_rgbd(args: argparse.Namespace) -> int:
 
     if args.voxel is not None and not args.voxel > 0:
         raise NeurosymError(f"--voxel must be a positive size in metres, got {args.voxel}.")
+    inputs = [args.depth, args.mask, args.intrinsics, args.extrinsics, args.names, args.rgb]
+    check_outputs(inputs, {"--out": args.out})
     frame = load_frame(
         args.depth, args.mask, args.intrinsics, args.extrinsics, args.rgb, args.depth_scale
     )
@@ -117,7 +121,7 @@ def run_scene_from_rgbd(args: argparse.Namespace) -> int:
     if args.extrinsics is None:
         print(
             "neurosym scene from-rgbd: warning: no --extrinsics, so the points stay in the "
-            "camera frame (z forward, y down); relations assume DESIGN.md's z-up world frame.",
+            "camera frame (z forward, y down); relations assume a z-up world frame.",
             file=sys.stderr,
         )
     save_scene(scene, args.out)
@@ -128,6 +132,7 @@ def run_scene_from_rgbd(args: argparse.Namespace) -> int:
 def run_scene_from_ply(args: argparse.Namespace) -> int:
     from neurosym.sensors.ply import scene_from_ply
 
+    check_outputs([args.folder], {"--out": args.out})
     scene = scene_from_ply(args.folder)
     save_scene(scene, args.out)
     print(f"wrote {args.out}: {_summary(scene)}")
@@ -137,6 +142,7 @@ def run_scene_from_ply(args: argparse.Namespace) -> int:
 def run_scene_export(args: argparse.Namespace) -> int:
     from neurosym.sensors.ply import export_ply
 
+    check_outputs([args.scene], {}, folders={"--ply": args.ply})
     written, skipped = export_ply(load_scene(args.scene), args.ply)
     if skipped:
         print(

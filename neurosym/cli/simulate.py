@@ -10,7 +10,8 @@ import argparse
 
 from neurosym.lang.domain import Domain, default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
-from neurosym.plan import Plan, load_plan
+from neurosym.outputs import check_outputs
+from neurosym.plan import Plan, load_plan, plan_file
 from neurosym.scene import Scene, load_scene, save_scene
 
 
@@ -63,6 +64,7 @@ def report_execution(
 def run_execute(args: argparse.Namespace) -> int:
     from neurosym.sim.scenes import world_from_scene
 
+    check_outputs([args.scene, plan_file(args.plan), args.goal, args.domain], {"--out": args.out})
     scene = load_scene(args.scene)
     world_from_scene(scene).close()  # a scene without a usable 'sim' key fails here, cleanly
     domain = load_domain(args.domain) if args.domain else default_domain()

@@ -6,12 +6,14 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 from neurosym.api import Planner, Solution
 from neurosym.atomic import write_text
 from neurosym.closed_loop import movability, require_seen
 from neurosym.errors import NeurosymError
+from neurosym.jsonfile import read_json
 from neurosym.lang.domain import Domain, default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
 from neurosym.memory import (
@@ -21,13 +23,14 @@ from neurosym.memory import (
     predicted_motion,
     save_memory,
 )
-from neurosym.plan import Plan, load_plan, save_plan
+from neurosym.outputs import check_outputs
+from neurosym.plan import Plan, load_plan, plan_file, save_plan
 from neurosym.planner.export import summary, to_dot, to_html
 from neurosym.planner.registry import PLANNERS
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
-from neurosym.planner.tree import load_tree
-from neurosym.scene import Scene, load_scene
+from neurosym.planner.tree import tree_from_json
+from neurosym.scene import Scene, limit_points, load_scene
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,7 +52,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     d = SearchConfig()
     p.add_argument("--max-nodes", type=int, default=d.max_nodes, help="nodes to expand at most")
     p.add_argument("--max-depth", type=int, default=d.max_depth, help="steps in a plan at most")
-    p.add_argument("--time-limit", type=float, default=d.time_limit, help="seconds at most")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=d.time_limit,
+        help="seconds for planning at most: encoding the scene and the search; start-up "
+        "(imports, reading the files, loading the model) comes on top and is reported as "
+        "stats.startup_seconds",
+    )
     p.add_argument("--samples", type=int, default=d.samples, help="parameter samples per choice")
     p.add_argument("--refine", type=int, default=d.refine, help="cross-entropy iterations")
     p.add_argument("--threshold", type=float, default=d.threshold, help="literal holds at p >=")
@@ -118,7 +128,9 @@ def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, Solution]:
     """The Python API's pipeline (:class:`neurosym.api.Planner`) with the memory file around it."""
     if args.executed and not args.memory:
         raise NeurosymError("--executed says how remembered objects moved; it needs --memory.")
-    scene = load_scene(args.scene)  # a bad scene is reported before the model loads
+    scene, thinned = limit_points(load_scene(args.scene))  # reported before the model loads
+    if thinned:
+        print(thinned, file=sys.stderr)
     planner = Planner(
         args.domain,
         args.model,
@@ -137,13 +149,20 @@ def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, Solution]:
     goal = planner.compile(Path(args.goal), scene)  # a file, whatever its name looks like
     for note in goal.notes:
         print(note.render(), file=sys.stderr)
+    planning_started = time.monotonic()
     solution = planner.search(scene, goal)
+    solution.plan.stats["startup_seconds"] = round(planning_started - args.started, 3)
     if memory is not None:
         save_memory(memory, args.memory)
     return scene, goal, solution.plan, solution
 
 
 def run_solve(args: argparse.Namespace) -> int:
+    check_outputs(
+        [args.scene, args.goal, args.domain, args.executed and plan_file(args.executed)],
+        {"--memory": args.memory, "--out": args.out, "--tree": args.tree, "--html": args.html,
+         "--dot": args.dot},
+    )
     scene, goal, plan, result = plan_scene(args)
     for path, text in (
         (args.tree, lambda: json.dumps(result.tree.to_json()) + "\n"),
@@ -177,5 +196,5 @@ def run_solve(args: argparse.Namespace) -> int:
 
 
 def run_tree(args: argparse.Namespace) -> int:
-    print(summary(load_tree(args.tree), top=args.top))
+    print(summary(tree_from_json(read_json(args.tree, "search tree"), args.tree), top=args.top))
     return 0

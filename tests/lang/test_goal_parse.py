@@ -4,7 +4,6 @@ the line and precedence rules, and the syntax errors users see."""
 from __future__ import annotations
 
 import logging
-import time
 
 import pytest
 from lark import Lark
@@ -95,10 +94,8 @@ def test_a_comment_line_does_not_continue_a_line(comment):
     assert parse_goal("on(a, b) # and\non(c, b)") == And((ON_AB, ON_CB))
 
 
-def test_blank_lines_cost_linear_time():
-    start = time.perf_counter()
+def test_many_blank_lines_parse():  # their time: benchmarks/hostile_inputs.py
     assert parse_goal("on(a, b)" + "\n  " * 200_000 + "\n  or on(c, b)") == Or((ON_AB, ON_CB))
-    assert time.perf_counter() - start < 2.0
 
 
 def test_a_line_continues_after_not_comma_and_colon():
@@ -275,11 +272,9 @@ def test_deep_nesting_is_refused_without_a_recursion_error():
     assert f"nests more than {MAX_DEPTH} levels" in error_of(sexpr).message
 
 
-def test_long_chains_parse_quickly_and_flat():
+def test_long_chains_parse_flat():  # their time: benchmarks/hostile_inputs.py
     n = 20_000
-    start = time.perf_counter()
     f = parse_goal(" and ".join(f"on(a{i}, b)" for i in range(n)))
-    assert time.perf_counter() - start < 5.0
     assert isinstance(f, And) and len(f.parts) == n
     assert f.parts[-1] == A("on", f"a{n - 1}", "b")
 

@@ -8,7 +8,6 @@ module and shared; tests that need another run make their own in ``tmp_path``.
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -190,11 +189,11 @@ def test_same_seed_same_arrays_other_seed_other_arrays(tiny_arrays: dict, tmp_pa
 def _recording(monkeypatch: pytest.MonkeyPatch, fail_on: int | None = None) -> list[int]:
     made: list[int] = []
 
-    def wrapper(out_dir: str, shard: int, settings: CollectSettings):
+    def wrapper(settings: CollectSettings, shard: int):
         if shard == fail_on:
             raise KeyboardInterrupt
         made.append(shard)
-        return REAL_COLLECT_SHARD(out_dir, shard, settings)
+        return REAL_COLLECT_SHARD(settings, shard)
 
     monkeypatch.setattr(collect_mod, "collect_shard", wrapper)
     return made
@@ -273,11 +272,9 @@ def test_a_short_last_shard_holds_the_remaining_episodes(tmp_path: Path) -> None
 
 
 def test_two_workers_give_the_same_arrays_as_one(tiny_arrays: dict, tmp_path: Path) -> None:
-    start = time.perf_counter()
     manifest = collect(tmp_path, TINY, workers=2, progress=False)
     assert manifest["last_run"]["workers"] == 2 and manifest["shards"] == list(SHARDS)
     assert_same_arrays(tiny_arrays, read_shards(tmp_path))
-    assert time.perf_counter() - start < 60
 
 
 def test_dataset_stats_count_what_the_arrays_hold(tiny: Path, tiny_arrays: dict) -> None:

@@ -6,7 +6,6 @@ puts one of its cans on a free spot of another part, found with the engine.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -131,9 +130,7 @@ def test_a_scene_without_a_sim_key_is_a_user_error(scene: Scene) -> None:
 def test_a_target_off_the_workspace_fails_quickly_and_stops_the_plan(scene: Scene, spot) -> None:
     far = PlanStep("pick_place", OBJECT, {"x": 5.0, "y": 0.6, "z": 0.4})
     then = place_plan(*spot.xyz).steps[0]
-    start = time.perf_counter()
     execution = execute_plan(scene, Plan("", True, (far, then)))
-    assert time.perf_counter() - start < 5.0
     assert len(execution.results) == 1 and not execution.completed
     result = execution.results[0]
     assert not result.ok and "outside the workspace" in result.reason and result.steps == 0

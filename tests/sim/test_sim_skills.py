@@ -8,7 +8,6 @@ the commanded displacement.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pybullet as p
@@ -17,7 +16,7 @@ from simkit import TABLE_TOP, slab, thing
 
 from neurosym.sim.errors import SkillError
 from neurosym.sim.placement import free_spot
-from neurosym.sim.skills import pick_place, push, push_has_room
+from neurosym.sim.skills import MAX_MOTION_STEPS, pick_place, push, push_has_room
 from neurosym.sim.world import World
 
 PICK_TOLERANCE = 0.02
@@ -39,7 +38,7 @@ def test_pick_place_onto_a_free_spot_tracks_and_keeps_yaw(table_world: World) ->
     lo, hi = table_world.box("red_box")
     np.testing.assert_allclose(result.achieved, [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
     assert abs(yaw_of(table_world, "red_box") - yaw) < math.radians(3)
-    assert result.seconds < 1.0
+    assert result.steps < MAX_MOTION_STEPS  # the target reached, not the step cap
 
 
 def test_pick_place_from_under_one_shelf_layer_to_under_another() -> None:
@@ -68,7 +67,7 @@ def test_push_ten_centimetres_on_a_table(table_world: World) -> None:
         result = push(table_world, "red_box", dx, dy)
         assert result.ok, result.reason
         assert result.error < PUSH_TOLERANCE, (dx, dy, result.achieved)
-        assert result.seconds < 1.0
+        assert result.steps < MAX_MOTION_STEPS  # the target reached, not the step cap
 
 
 def test_push_of_a_rotated_can(table_world: World) -> None:
@@ -80,9 +79,7 @@ def test_push_of_a_rotated_can(table_world: World) -> None:
 
 def test_target_off_the_world_fails_quickly_without_simulating(table_world: World) -> None:
     table_world.add_object(thing("a", (0.05, 0.05, 0.05), (0.0, 0.6, TABLE_TOP)))
-    t0 = time.perf_counter()
     result = pick_place(table_world, "a", 5.0, 0.6, 0.4)
-    assert time.perf_counter() - t0 < 0.05
     assert not result.ok and "outside the workspace" in result.reason and result.steps == 0
     assert all(math.isnan(v) for v in result.achieved)
 

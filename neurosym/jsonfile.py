@@ -1,0 +1,88 @@
+"""Reading untrusted JSON files: plans, search trees, task sets, episode logs, model configs.
+
+``json.load`` on a file from outside fails in ways that are not the user's
+kind of error: random bytes raise ``UnicodeDecodeError``, 100,000 nested
+brackets raise ``RecursionError`` from the decoder, a huge file is read whole.
+:func:`read_json` checks the size, the encoding and the nesting depth *before*
+decoding, so every problem is a :class:`~neurosym.errors.NeurosymError` naming
+the file and the place.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+
+import numpy as np
+
+from neurosym.errors import NeurosymError
+
+#: Largest JSON file read (bytes); search trees of large budgets reach tens of megabytes.
+MAX_JSON_BYTES = 256 * 1024 * 1024
+#: Deepest nesting of arrays and objects accepted; neurosym's own files nest a few levels
+#: (a search tree is a flat list of nodes), and Python's decoder recurses once per level.
+MAX_JSON_DEPTH = 64
+
+#: A JSON string literal (escapes included), removed before counting brackets.
+_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.DOTALL)
+
+
+def nesting_depth(data: bytes) -> int:
+    """The deepest nesting of ``[`` / ``{`` in JSON text, brackets inside strings ignored."""
+    code = np.frombuffer(_STRING.sub(b'""', data), np.uint8)
+    step = np.isin(code, np.frombuffer(b"[{", np.uint8)).astype(np.int64)
+    step -= np.isin(code, np.frombuffer(b"]}", np.uint8))
+    return int(np.cumsum(step).max(initial=0))
+
+
+def parse_json(
+    data: bytes,
+    path: str,
+    what: str,
+    error: type[NeurosymError] = NeurosymError,
+    max_depth: int = MAX_JSON_DEPTH,
+) -> object:
+    """Decode JSON bytes from ``path``; the message says where and what was expected."""
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(
+            f"{path}: the {what} is not UTF-8 JSON text (byte {exc.start} cannot be decoded)."
+        ) from None
+    depth = nesting_depth(data)
+    if depth > max_depth:
+        raise error(
+            f"{path}: the {what} nests arrays and objects {depth} levels deep; at most "
+            f"{max_depth} are accepted."
+        )
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise error(
+            f"{path}: the {what} is not valid JSON (line {exc.lineno}, column {exc.colno}: "
+            f"{exc.msg})."
+        ) from None
+    except ValueError as exc:  # e.g. an integer literal longer than Python converts
+        raise error(f"{path}: the {what} holds a value JSON cannot decode ({exc}).") from None
+
+
+def read_json(
+    path: str | os.PathLike,
+    what: str,
+    error: type[NeurosymError] = NeurosymError,
+    cap: int = MAX_JSON_BYTES,
+) -> object:
+    """The decoded JSON of the file at ``path``: size-capped, UTF-8, depth-checked.
+
+    ``what`` names the file's role in messages ("plan", "search tree").
+    """
+    p = os.fspath(path)
+    try:
+        with open(p, "rb") as fh:
+            data = fh.read(cap + 1)
+    except OSError as exc:
+        raise error(f"{p}: cannot read the {what} ({exc.strerror}).") from None
+    if len(data) > cap:
+        raise error(f"{p}: the {what} is over the {cap}-byte cap for JSON files.")
+    return parse_json(data, p, what, error)
