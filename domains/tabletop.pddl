@@ -40,7 +40,7 @@
 ;   atom (on(?x, ?a) with ?x = ?a), that binding is skipped: no relation relates
 ;   a segment to itself.
 ;
-; World frame (DESIGN.md): metres, z up; the robot is at the origin looking
+; World frame (docs/formats.md): metres, z up; the robot is at the origin looking
 ; along +y; furniture stands 0.3-0.9 m in front of it, up to 1 m wide and 1.3 m
 ; high, which the bounds below cover with some margin.
 
@@ -57,7 +57,7 @@
   ; a rests on top of b
   (:derived (on ?a ?b) (and (above ?a ?b) (contact ?a ?b)))
 
-  ; b carries a: a rests on it or sits in it (DESIGN.md's "support")
+  ; b carries a: a rests on it or sits in it ("share a support" in docs/formats.md)
   (:derived (supported ?a ?b) (and (contact ?a ?b) (or (above ?a ?b) (inside ?a ?b))))
 
   ; no object rests on top of a

@@ -1,7 +1,7 @@
 """Evaluate a goal's literals on one scene: the engine of ``neurosym check`` and
 :mod:`neurosym.testing`.
 
-Grounding is either *geometric* (DESIGN.md's definitions on the boxes of each
+Grounding is either *geometric* (the definitions of docs/formats.md on the boxes of each
 segment's points: exact, but blind to what the camera cannot see) or *model*
 (the learned relational classifiers, which is what the planner believes).
 Comparing the two on a scene is how a user unit-tests predicates.

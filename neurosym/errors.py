@@ -65,7 +65,7 @@ class DomainError(SourceError):
 
 
 class SceneError(NeurosymError):
-    """A scene file that cannot be read or breaks DESIGN.md's format."""
+    """A scene file that cannot be read or breaks the scene format (docs/formats.md)."""
 
 
 class SensorError(NeurosymError):

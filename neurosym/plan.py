@@ -85,7 +85,9 @@ def parse_plan(
 ) -> Plan:
     """Validate a decoded plan.json against the domain (and the scene's names)."""
     if not isinstance(data, dict) or not isinstance(data.get("steps"), list):
-        raise NeurosymError(f"{path}: a plan is a JSON object with a list 'steps' (docs/formats.md, \"plan.json\").")
+        raise NeurosymError(
+            f"{path}: a plan is a JSON object with a list 'steps' (docs/formats.md, plan.json)."
+        )
     steps = []
     for k, raw in enumerate(data["steps"]):
         if not isinstance(raw, dict):

@@ -8,7 +8,7 @@ points, and every executed action moves them by the translation the
 successor predicts for that segment; the encoder then sees the moved points
 as an ordinary segment.
 
-Names carry identity (a tracker's job, DESIGN.md): a name listed in an
+Names carry identity (a tracker's job, docs/formats.md): a name listed in an
 observation without points is *unobserved* and remembered; a name no longer
 listed at all was renamed away by the tracker and is forgotten, so that the
 object is not planned with twice under two names.  A name never observed

@@ -3,7 +3,7 @@
 The vocabulary is plain data rather than a parsed domain so that a checkpoint
 is self-describing: ``config.json`` alone says which relation each classifier
 head means and how each skill's parameters are scaled, whoever wrote the
-domain file.  The defaults are DESIGN.md's two skills with bounds that suit a
+domain file.  The defaults are the shipped domain's two skills with bounds that suit a
 table-top workspace; training replaces them with the dataset's manifest.
 
 Sizes are chosen for a 2-core CPU: the default model decodes well over 10,000

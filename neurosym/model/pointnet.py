@@ -1,6 +1,6 @@
 """Per-segment point encoder: a two-level PointNet++ set abstraction plus box geometry.
 
-Each segment arrives as ~128 points centred on their centroid (DESIGN.md's
+Each segment arrives as ~128 points centred on their centroid (the
 encoder input), so the set abstraction sees shape only; where the segment is
 comes in separately through the centroid and the extent of its points.  Both
 matter to relations: shape says what a segment is (shelf layer, box, can),

@@ -1,6 +1,6 @@
 """Relations of predicted boxes, as the planner grounds them.
 
-DESIGN.md's relations on boxes (:func:`neurosym.relations.relation_tensor`)
+The relations (docs/formats.md) on boxes (:func:`neurosym.relations.relation_tensor`)
 with one better estimate: contact.  From points, two boxes within 5 mm
 touch; a part whose box encloses others (a shelf's frame of side walls and
 back panel encloses its layers and whatever stands on them) then touches

@@ -1,6 +1,6 @@
 """Which segments can hold an object inside their box, and which have no top to hold one.
 
-A segment's box is the whole body (DESIGN.md): a table's spans its legs, so
+A segment's box is the whole body (docs/formats.md): a table's spans its legs, so
 "inside the table's box" is the floor between the legs.  Where the scene
 names segment types, only containers (and segments of unknown type) may take
 an object in; planners aim placements and the oracle settles objects by it.

@@ -21,7 +21,7 @@ def goal_text(goal: Goal) -> str:
 
 
 def to_plan(tree: SearchTree, plan_nodes: list[Node], found: bool, goal: str, stats: dict) -> Plan:
-    """DESIGN.md's plan: steps name segments, each with the goal literals it predicts."""
+    """The plan.json of docs/formats.md: steps name segments, each with its predicted literals."""
     steps = []
     for node in plan_nodes:
         a = node.action

@@ -1,6 +1,6 @@
 """The geometric oracle successor: moves segment boxes by the commanded action.
 
-It knows DESIGN.md's skill semantics exactly and grounds relations with the
+It knows the skills' semantics (docs/formats.md) exactly and grounds relations with the
 same definitions as the simulator's labels (on boxes, with the planner's
 contact estimate: :mod:`neurosym.planner.box_relations`), so it is the
 successor on which the search is tested and a reference for learned models.

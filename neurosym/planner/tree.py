@@ -1,6 +1,6 @@
 """The search tree: every node the planner generated, with why it was generated.
 
-Nodes keep what DESIGN.md asks (parent, action, depth, cost, goal score,
+Nodes keep what docs/formats.md lists (parent, action, depth, cost, goal score,
 per-literal probabilities) so that a user can see *why* a plan was chosen or
 why none was found.  JSON is the lossless export; DOT and HTML render it.
 """

@@ -4,7 +4,7 @@ Segmentation pipelines built on PCL or open3d often end in one cloud file per
 segment rather than an instance mask; ``neurosym scene from-ply`` reads such
 a folder (the file stem is the segment name) and ``neurosym scene export
 --ply`` writes one, so that a scene can be inspected in MeshLab or
-CloudCompare.  Points are taken as given, in DESIGN.md's world frame: such
+CloudCompare.  Points are taken as given, in the world frame of docs/formats.md: such
 files are usually already cleaned and transformed by the pipeline that made
 them.
 """

@@ -2,7 +2,7 @@
 
 A robot's camera gives a depth image, its segmenter an instance mask (one
 integer id per pixel, 0 for background), its calibration the intrinsics and
-the camera's pose in DESIGN.md's world frame.  Back-projecting the masked
+the camera's pose in the world frame of docs/formats.md.  Back-projecting the masked
 pixels and cleaning each segment's cloud (``neurosym.sensors.cleaning``)
 gives the scene the planner reads.  Every input is a file from outside, so
 each reader checks what it got and names the file and the problem in a
@@ -16,7 +16,7 @@ Conventions (docs/real-robot.md has them with examples):
   ``z`` (metres along the optical axis, not along the ray) is the camera
   point ``((u - cx) z / fx, (v - cy) z / fy, z)``.
 - **Extrinsics** are the 4x4 camera-to-world matrix ``T``: a camera point
-  ``p`` is the world point ``T @ [p, 1]``, world as in DESIGN.md (z up, +y
+  ``p`` is the world point ``T @ [p, 1]``, world as in docs/formats.md (z up, +y
   away from the robot).
 - **Depth** 0 (or NaN in ``.npy``) means no measurement.
 """

@@ -4,7 +4,7 @@ One :class:`World` owns one pybullet DIRECT client.  ``generate_world(family,
 seed)`` builds a randomised shelf / table / drawer episode; ``observe`` renders
 the partial view as a :class:`neurosym.scene.Scene` (with a ``sim`` key that
 rebuilds the world) and computes ground-truth :class:`Labels`; ``pick_place``
-and ``push`` execute DESIGN.md's skills and report what they achieved.
+and ``push`` execute the skills of docs/formats.md and report what they achieved.
 
 Modules: ``engine`` (the quiet pybullet import), ``world`` (client, bodies,
 exact boxes, settling), ``furniture`` (environment families), ``objects``

@@ -1,4 +1,4 @@
-"""The two skills of DESIGN.md, executed in the engine, bounded in steps and seconds.
+"""The two skills of docs/formats.md, executed in the engine, bounded in steps and seconds.
 
 ``pick_place`` holds the object with a fixed constraint to the world (an
 idealised gripper) and drives it along waypoints: out from under anything
