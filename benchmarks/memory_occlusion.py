@@ -1,6 +1,6 @@
 """Planning with objects out of view: success with the object memory and without it.
 
-Builds occlusion tasks in the simulator (neurosym.sim.occlusion): a world with
+Builds occlusion tasks in the simulator (neurosym.bench.occlusion): a world with
 held-out objects, a 2-3 step witness in which an occluding push or place hides
 an object, and a goal naming the hidden object (on / inside a support, or left
 / right of another object). Each task then runs the closed loop (replanning
@@ -16,19 +16,20 @@ from __future__ import annotations
 import argparse
 import time
 
-from neurosym.closed_loop import LoopConfig
-from neurosym.lang.domain import default_domain
-from neurosym.planner.registry import make_successor
-from neurosym.planner.search import SearchConfig
-from neurosym.planner.threads import use_planning_threads
-from neurosym.sim.occlusion import (
+from neurosym.bench.evaluate import TaskResult
+from neurosym.bench.occlusion import (
     FAMILIES,
-    TaskResult,
+    OcclusionTask,
     evaluate_memory,
     memory_conditions,
     occlusion_tasks,
     results_table,
 )
+from neurosym.closed_loop import LoopConfig
+from neurosym.lang.domain import default_domain
+from neurosym.planner.registry import make_successor
+from neurosym.planner.search import SearchConfig
+from neurosym.planner.threads import use_planning_threads
 
 
 def main() -> None:
@@ -57,12 +58,11 @@ def main() -> None:
         search=SearchConfig(time_limit=args.plan_time),
     )
 
-    def progress(r: TaskResult) -> None:
+    def progress(t: OcclusionTask, r: TaskResult) -> None:
         if args.verbose:
-            t = r.task
             print(
-                f"  {t.family}/{t.world_seed} {t.goal:<40} {r.condition:<18} "
-                f"{'ok' if r.reached else 'FAIL'} after {r.steps} step(s): {r.reason}"
+                f"  {t.family}/{t.world_seed} {t.goal:<40} {r.config['condition']:<18} "
+                f"{'ok' if r.success else 'FAIL'} after {r.steps_executed} step(s): {r.reason}"
             )
 
     results = evaluate_memory(tasks, successor, domain, memory_conditions(base), progress)

@@ -4,7 +4,7 @@ Makes one task set (``neurosym tasks``) and evaluates on it, open loop:
 eRDTransformer vs eRD-GNN vs the geometric oracle successor, each with
 best-first search, greedy CEM and random shooting; then eRDTransformer +
 best-first closed loop on the same tasks, and object memory on vs off on
-occlusion tasks (``neurosym.sim.occlusion``: goals that name an object the
+occlusion tasks (``neurosym.bench.occlusion``: goals that name an object the
 camera has lost).  The eRD-GNN baseline is benchmarks/models/gnn (trained on
 the default model's data, RESULTS.md "Default models" says how); a
 configuration whose model directory is missing is skipped with a note.
@@ -33,6 +33,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from neurosym.bench.evaluate import EvalConfig, evaluate
+from neurosym.bench.occlusion import (
+    evaluate_memory,
+    memory_conditions,
+    occlusion_tasks,
+    results_table,
+)
 from neurosym.bench.report import Summary, detail_table, plot_success, success_table, summarize
 from neurosym.bench.tasks import TaskSettings, generate_tasks
 from neurosym.closed_loop import LoopConfig
@@ -42,12 +48,6 @@ from neurosym.model.checkpoint import read_checkpoint_config
 from neurosym.planner.registry import make_successor
 from neurosym.planner.search import SearchConfig
 from neurosym.resources import default_model_dir
-from neurosym.sim.occlusion import (
-    evaluate_memory,
-    memory_conditions,
-    occlusion_tasks,
-    results_table,
-)
 
 HERE = Path(__file__).resolve().parent
 SECTION = "## Planning success"
@@ -165,10 +165,10 @@ def section(
     if memory is not None:
         table, seconds = memory
         lines += [
-            "Object memory on vs off (`neurosym.sim.occlusion`): a world with the same objects and",
-            "environments, a 2-3 step witness in which a push or place hides an object, then a",
-            "goal naming the hidden object; eRDTransformer + best-first, closed loop (at most 4",
-            "steps), run three times per task: with the memory, with a memory that keeps lost",
+            "Object memory on vs off (`neurosym.bench.occlusion`): a world with the same objects",
+            "and environments, a 2-3 step witness in which a push or place hides an object, then",
+            "a goal naming the hidden object; eRDTransformer + best-first, closed loop (at most",
+            "4 steps), run three times per task: with the memory, with a memory that keeps lost",
             f"objects where last seen, and without memory; world seeds from {args.memory_seed}",
             f"({seconds / 60:.1f} min):",
             "",

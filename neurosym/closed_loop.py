@@ -32,7 +32,7 @@ from neurosym.memory import (
     predicted_motion,
     save_memory,
 )
-from neurosym.plan import Plan, PlanStep, save_plan
+from neurosym.plan import Plan, PlanStep, StepOutcome, save_plan
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import planner_class
 from neurosym.planner.search import SearchConfig
@@ -40,14 +40,6 @@ from neurosym.planner.successor import Successor
 from neurosym.scene import Scene, save_scene
 
 REPLAN_MODES = ("each", "never")
-
-
-@dataclass(frozen=True)
-class StepOutcome:
-    """What the executor reports of one step: did it complete, and if not, why."""
-
-    ok: bool
-    reason: str = ""
 
 
 class Executor(Protocol):

@@ -140,6 +140,10 @@ class TaskResult:
     executed: list[dict] = field(default_factory=list)
     error: str = ""
     seconds: float = 0.0
+    #: Why a closed loop stopped, in its own words (occlusion runs, neurosym.bench.occlusion).
+    reason: str = ""
+    #: Metres between the memory's belief of a hidden object's centre and the truth.
+    belief_error: float | None = None
 
     def as_json(self) -> dict:
         return {"format": RESULT_FORMAT, **asdict(self)}

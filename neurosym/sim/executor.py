@@ -1,5 +1,7 @@
 """The simulator as the closed loop's robot: it observes, runs steps and knows the truth.
 
+It satisfies :class:`neurosym.closed_loop.Executor` by shape, without importing
+the closed loop (the simulator imports no planner, memory or loop).
 :func:`neurosym.closed_loop.run_closed_loop` only sees the camera's view,
 like a robot would; whether the goal holds is judged here on the world's
 full geometry (:func:`neurosym.sim.execute.goal_achieved`), the project's
@@ -8,11 +10,10 @@ plan validator.
 
 from __future__ import annotations
 
-from neurosym.closed_loop import StepOutcome
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
-from neurosym.plan import PlanStep
+from neurosym.plan import PlanStep, StepOutcome
 from neurosym.scene import Scene
 from neurosym.sim.execute import SIM_SKILLS, goal_achieved
 from neurosym.sim.labels import Labels

@@ -12,19 +12,26 @@ memory (the lost object is dropped), and the world's full geometry judges.
 Tasks are a pure function of their seed: the witness is drawn once and
 replayed on a freshly generated world for each condition (the engine is
 deterministic, and each replay checks that the object is hidden again).
+Unlike a :class:`neurosym.bench.tasks.Task` (files whose witness *achieves*
+the goal), an occlusion task is a world recipe whose witness runs *before*
+planning, so it stays in memory; its outcome is the benchmark's
+:class:`neurosym.bench.evaluate.TaskResult`, with the condition in ``config``.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from neurosym.bench.evaluate import TaskResult
 from neurosym.closed_loop import Episode, LoopConfig, execute_and_remember, run_closed_loop
 from neurosym.errors import NeurosymError
-from neurosym.lang.domain import Domain
+from neurosym.lang.domain import Domain, default_domain
 from neurosym.memory import ObjectMemory, observed_only
 from neurosym.plan import PlanStep
 from neurosym.planner.successor import Successor
@@ -55,8 +62,19 @@ class OcclusionTask:
     goal: str
     category: str
 
+    @property
+    def id(self) -> str:
+        return f"{self.family}_{self.world_seed:04d}"
+
     def world(self) -> World:
         return generate_world(self.family, self.world_seed, self.split, self.objects)
+
+    def fingerprint(self) -> str:
+        """Hash of the recipe: a result belongs to exactly this world, witness and goal."""
+        recipe = asdict(self)
+        recipe["witness"] = [step.as_json() for step in self.witness]
+        text = json.dumps(recipe, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def proposal_step(proposal: Proposal, domain: Domain) -> PlanStep:
@@ -118,7 +136,7 @@ def _draw_witness(
     return steps, hidden
 
 
-def make_task(
+def make_occlusion_task(
     family: str, seed: int, split: str, category: str, domain: Domain
 ) -> OcclusionTask | None:
     """The task of ``seed``, or None where its world allows none (nothing hides, all seen)."""
@@ -150,8 +168,6 @@ def occlusion_tasks(
     max_seeds: int = 2000,
 ) -> list[OcclusionTask]:
     """``count`` tasks, categories alternating, drawn from world seeds ``seed``, ``seed+1``, ..."""
-    from neurosym.lang.domain import default_domain
-
     domain = domain or default_domain()
     unknown = sorted(set(families) - set(FAMILIES))
     if unknown:
@@ -164,19 +180,19 @@ def occlusion_tasks(
             break
         family = families[world_seed % len(families)]
         category = CATEGORIES[len(tasks) % len(CATEGORIES)]
-        task = make_task(family, world_seed, split, category, domain)
+        task = make_occlusion_task(family, world_seed, split, category, domain)
         if task is not None:
             tasks.append(task)
     return tasks
 
 
-def run_task(
+def _replay_and_run(
     task: OcclusionTask, successor: Successor, domain: Domain, config: LoopConfig
-) -> tuple[Episode, float]:
+) -> tuple[Episode, float | None]:
     """Replay the witness (the memory watching, where ``config.memory``), then run the loop.
 
     Also returns how far (metres) the memory's belief of the hidden object's
-    box centre was from the truth when the loop started (NaN without memory).
+    box centre was from the truth when the loop started (None without memory).
     """
     with SimExecutor(task.world()) as executor:
         scene = executor.observe()
@@ -193,7 +209,7 @@ def run_task(
                 f"task {task.family}/{task.world_seed}: replaying the witness left "
                 f"{task.hidden} in view; the simulation is not deterministic here."
             )
-        error = float("nan")
+        error = None
         if memory is not None:
             truth = executor.labels.position[executor.labels.names.index(task.hidden)]
             error = float(np.linalg.norm(memory.entry(task.hidden).predicted_centre - truth))
@@ -201,17 +217,46 @@ def run_task(
         return episode, error
 
 
-@dataclass(frozen=True)
-class TaskResult:
-    """One task under one condition; ``pose_error`` as :func:`run_task` returns it."""
+def _category(episode: Episode, config: LoopConfig) -> str:
+    """The benchmark's failure category of a loop that stopped (``episode.reason`` says more).
 
-    task: OcclusionTask
-    condition: str
-    reached: bool
-    steps: int
-    seconds: float
-    reason: str
-    pose_error: float
+    Without memory the hidden object is lost, so the loop cannot plan (``no_plan``);
+    otherwise a loop that stopped early with the goal unmet counts as ``goal_failed``.
+    """
+    if episode.reached:
+        return "success"
+    if any(not s.outcome.ok for s in episode.steps):
+        return "skill_failed"
+    if len(episode.steps) >= config.max_steps or episode.seconds >= config.time_limit:
+        return "step_limit"
+    if not config.memory and not episode.steps:
+        return "no_plan"
+    return "goal_failed"
+
+
+def run_occlusion_task(
+    task: OcclusionTask, successor: Successor, domain: Domain, condition: str, config: LoopConfig
+) -> TaskResult:
+    """One task under one condition: the witness replayed, then the closed loop, judged."""
+    start = time.perf_counter()
+    episode, error = _replay_and_run(task, successor, domain, config)
+    executed = [s.as_json() for s in episode.steps]
+    return TaskResult(
+        id=task.id,
+        k=len(task.witness),
+        env=task.family,
+        fingerprint=task.fingerprint(),
+        config={"condition": condition, **episode.as_json()["config"]},
+        found=bool(episode.steps) and episode.steps[0].plan_found,
+        success=bool(episode.reached),
+        category=_category(episode, config),
+        skill_failures=[s.outcome.reason for s in episode.steps if not s.outcome.ok],
+        steps_executed=len(episode.steps),
+        executed=executed,
+        seconds=time.perf_counter() - start,
+        reason=episode.reason,
+        belief_error=error,
+    )
 
 
 def evaluate_memory(
@@ -219,26 +264,16 @@ def evaluate_memory(
     successor: Successor,
     domain: Domain,
     conditions: dict[str, LoopConfig],
-    progress: Callable[[TaskResult], None] | None = None,
-) -> list[TaskResult]:
+    progress: Callable[[OcclusionTask, TaskResult], None] | None = None,
+) -> list[tuple[OcclusionTask, TaskResult]]:
     """Every task under every condition (same tasks, same successor, same run)."""
     out = []
     for task in tasks:
         for name, config in conditions.items():
-            start = time.perf_counter()
-            episode, error = run_task(task, successor, domain, config)
-            result = TaskResult(
-                task,
-                name,
-                bool(episode.reached),
-                len(episode.steps),
-                time.perf_counter() - start,
-                episode.reason,
-                error,
-            )
-            out.append(result)
+            result = run_occlusion_task(task, successor, domain, name, config)
+            out.append((task, result))
             if progress is not None:
-                progress(result)
+                progress(task, result)
     return out
 
 
@@ -251,24 +286,24 @@ def memory_conditions(base: LoopConfig) -> dict[str, LoopConfig]:
     }
 
 
-def results_table(results: Sequence[TaskResult]) -> str:
+def results_table(results: Sequence[tuple[OcclusionTask, TaskResult]]) -> str:
     """Success per condition, by goal category and by environment family, as Markdown."""
-    conditions = list(dict.fromkeys(r.condition for r in results))
-    families = [f for f in FAMILIES if any(r.task.family == f for r in results)]
+    conditions = list(dict.fromkeys(r.config["condition"] for _, r in results))
+    families = [f for f in FAMILIES if any(t.family == f for t, _ in results)]
     groups = [*CATEGORIES, *families, "all"]
     head = " | ".join(groups)
     rows = [f"| condition | {head} | belief error cm (median) | mean steps | mean s |"]
     rows.append("|" + " --- |" * (len(groups) + 4))
     for c in conditions:
-        mine = [r for r in results if r.condition == c]
+        mine = [(t, r) for t, r in results if r.config["condition"] == c]
         cells = []
         for group in groups:
-            sub = [r for r in mine if group in ("all", r.task.category, r.task.family)]
-            ok = sum(r.reached for r in sub)
+            sub = [r for t, r in mine if group in ("all", t.category, t.family)]
+            ok = sum(r.success for r in sub)
             cells.append(f"{ok}/{len(sub)} ({ok / max(len(sub), 1):.0%})")
-        errors = [r.pose_error for r in mine if np.isfinite(r.pose_error)]
+        errors = [r.belief_error for _, r in mine if r.belief_error is not None]
         cells.append(f"{100 * np.median(errors):.1f}" if errors else "-")
-        steps = np.mean([r.steps for r in mine]) if mine else 0.0
-        secs = np.mean([r.seconds for r in mine]) if mine else 0.0
+        steps = np.mean([r.steps_executed for _, r in mine]) if mine else 0.0
+        secs = np.mean([r.seconds for _, r in mine]) if mine else 0.0
         rows.append(f"| {c} | " + " | ".join(cells) + f" | {steps:.1f} | {secs:.1f} |")
     return "\n".join(rows)
