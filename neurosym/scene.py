@@ -16,6 +16,7 @@ import re
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import BinaryIO
 
 import numpy as np
 
@@ -222,43 +223,69 @@ def _read_member(
     path: str,
     fail: Callable[[str, str], NeurosymError],
 ) -> np.ndarray:
-    """One ``.npy`` member, its header checked against the bytes the archive holds for it."""
-    key = _key(info)
+    """One ``.npy`` member of an archive."""
     if not info.filename.endswith(".npy"):
         raise fail(path, f"archive member {info.filename!r} is not a .npy array.")
     with archive.open(info) as member:
-        try:
-            version = np.lib.format.read_magic(member)
-            if version == (1, 0):
-                shape, fortran, dtype = np.lib.format.read_array_header_1_0(member)
-            elif version == (2, 0):
-                shape, fortran, dtype = np.lib.format.read_array_header_2_0(member)
-            else:
-                raise ValueError(f".npy format version {version}; 1.0 or 2.0 needed")
-        except (ValueError, EOFError, SyntaxError, TypeError) as exc:
-            reason = f"{type(exc).__name__}: {exc}"
-            raise fail(path, f"key '{key}' has no readable .npy header ({reason}).") from None
-        if dtype.hasobject:
-            raise fail(
-                path,
-                f"key '{key}' holds pickled Python objects (dtype {dtype}); only plain arrays "
-                "are read from untrusted files.",
-            )
-        nbytes = math.prod(shape) * dtype.itemsize
-        if nbytes > info.file_size:
-            raise fail(
-                path,
-                f"key '{key}': its header declares a {dtype} array of shape {shape} "
-                f"({nbytes} bytes), but the archive holds only {info.file_size} bytes for it.",
-            )
-        buffer = bytearray(nbytes)
-        got = member.readinto(buffer)
-        if got != nbytes or member.read(1):  # reading to the end also checks the CRC
-            raise fail(
-                path, f"key '{key}' holds {got} data bytes where its header declares {nbytes}."
-            )
-    order = "F" if fortran else "C"
-    return np.frombuffer(buffer, dtype).reshape(shape, order=order)
+        return read_npy_stream(member, info.file_size, path, f"key '{_key(info)}'", fail)
+
+
+def read_npy_stream(
+    stream: BinaryIO,
+    available: int,
+    path: str,
+    what: str,
+    fail: Callable[[str, str], NeurosymError],
+) -> np.ndarray:
+    """A ``.npy`` array from ``stream``, its header checked against the ``available`` bytes.
+
+    The array is allocated only once its declared size is known to fit, and
+    an object dtype (which would need unpickling) is refused.
+    """
+    try:
+        version = np.lib.format.read_magic(stream)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream)
+        elif version == (2, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream)
+        else:
+            raise ValueError(f".npy format version {version}; 1.0 or 2.0 needed")
+    except (ValueError, EOFError, SyntaxError, TypeError) as exc:
+        reason = f"{type(exc).__name__}: {exc}"
+        raise fail(path, f"{what} has no readable .npy header ({reason}).") from None
+    if dtype.hasobject:
+        raise fail(
+            path,
+            f"{what} holds pickled Python objects (dtype {dtype}); only plain arrays are read "
+            "from untrusted files.",
+        )
+    nbytes = math.prod(shape) * dtype.itemsize
+    if nbytes > available:
+        raise fail(
+            path,
+            f"{what}: its header declares a {dtype} array of shape {shape} ({nbytes} bytes), "
+            f"but the file holds only {available} bytes for it.",
+        )
+    buffer = bytearray(nbytes)
+    got = stream.readinto(buffer)
+    if got != nbytes or stream.read(1):  # reading to the end also checks a zip member's CRC
+        raise fail(path, f"{what} holds a different number of data bytes than the {nbytes} "
+                   "its header declares.")
+    return np.frombuffer(buffer, dtype).reshape(shape, order="F" if fortran else "C")
+
+
+def read_npy(
+    path: str, cap: int, what: str, fail: Callable[[str, str], NeurosymError]
+) -> np.ndarray:
+    """The array of an untrusted ``.npy`` file, within a size cap, without unpickling."""
+    try:
+        size = os.path.getsize(path)
+        if size > cap:
+            raise fail(path, f"file is {size} bytes, over the {cap}-byte cap for {what} files.")
+        with open(path, "rb") as fh:
+            return read_npy_stream(fh, size, path, f"the {what} array", fail)
+    except OSError as exc:
+        raise fail(path, f"cannot read the {what} file ({exc.strerror}).") from None
 
 
 def load_scene(path: str | os.PathLike) -> Scene:

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from neurosym.extras import require
+
 #: A segment with fewer points than this after cleaning carries too little shape to keep.
 MIN_SEGMENT_POINTS = 15
 
@@ -67,7 +69,7 @@ def clean_segments(
     settings: Cleaning | None = None,
 ) -> Cleaned:
     """Clean every label's cloud on its own (outliers are relative to their own segment)."""
-    import open3d as o3d
+    o3d = require("open3d")
 
     cfg = settings or Cleaning()
     label = np.asarray(label, np.int64)

@@ -19,37 +19,62 @@ import numpy as np
 
 from neurosym.atomic import atomic_output, write_text
 from neurosym.errors import SensorError
-from neurosym.scene import KINDS, MAX_SCENE_BYTES, NAME_PATTERN, Scene, validate
+from neurosym.extras import require
+from neurosym.scene import KINDS, MAX_POINTS, MAX_SCENE_BYTES, NAME_PATTERN, Scene, validate
+from neurosym.sensors.cloud_header import check_cloud_header
 from neurosym.sensors.rgbd import MAX_TEXT_BYTES
 
 CLOUD_SUFFIXES = (".ply", ".pcd")
 KINDS_FILE = "kinds.json"
 
 
-def _read_cloud(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+def _read_cloud(path: Path, declared: int) -> tuple[np.ndarray, np.ndarray | None]:
     """A file's points (float64 (N, 3)) and its 8-bit colours where it has them.
 
+    ``declared`` is the point count its header gave (checked by
+    :func:`check_cloud_header`); open3d reading fewer means the data ended early.
     NaN and infinite points, which organised PCD files use for pixels without
     depth, are removed.
     """
-    import open3d as o3d
+    o3d = require("open3d")
 
-    size = path.stat().st_size
-    if size > MAX_SCENE_BYTES:
-        raise SensorError(f"{path}: file is {size} bytes, over the {MAX_SCENE_BYTES}-byte cap.")
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
         cloud = o3d.io.read_point_cloud(
-            str(path), remove_nan_points=True, remove_infinite_points=True
+            str(path), remove_nan_points=False, remove_infinite_points=False
         )
     points = np.asarray(cloud.points)
-    if not len(points):
+    if len(points) != declared:
         raise SensorError(
-            f"{path}: holds no points (an empty cloud, or not a readable "
-            f"{path.suffix[1:].upper()} file); every segment file needs at least one point."
+            f"{path}: the header declares {declared} points but {len(points)} could be read; "
+            "the file is cut off or damaged."
         )
-    if not cloud.has_colors():
-        return points, None
-    return points, np.clip(np.rint(np.asarray(cloud.colors) * 255.0), 0, 255).astype(np.uint8)
+    finite = np.isfinite(points).all(axis=1)
+    if not finite.any():
+        raise SensorError(
+            f"{path}: holds no points with finite coordinates; every segment file needs at "
+            "least one point."
+        )
+    colours = None
+    if cloud.has_colors():
+        colours = np.clip(np.rint(np.asarray(cloud.colors)[finite] * 255.0), 0, 255)
+        colours = colours.astype(np.uint8)
+    return points[finite], colours
+
+
+def _declared_points(files: list[Path]) -> list[int]:
+    """Each file's declared point count, all checked before any file's points are read."""
+    counts = []
+    for f in files:
+        size = f.stat().st_size
+        if size > MAX_SCENE_BYTES:
+            raise SensorError(f"{f}: file is {size} bytes, over the {MAX_SCENE_BYTES}-byte cap.")
+        counts.append(check_cloud_header(f, MAX_POINTS).points)
+        if sum(counts) > MAX_POINTS:
+            raise SensorError(
+                f"{f.parent}: the files' headers declare {sum(counts)} points up to {f.name}, "
+                f"over the cap of {MAX_POINTS} per scene."
+            )
+    return counts
 
 
 def _read_kinds(path: Path, names: list[str]) -> tuple[str, ...]:
@@ -97,7 +122,7 @@ def scene_from_ply(folder: str | os.PathLike) -> Scene:
         if f.stem in seen:
             raise SensorError(f"{f}: segment {f.stem!r} also has the file {seen[f.stem].name}.")
         seen[f.stem] = f
-    clouds = [_read_cloud(f) for f in files]
+    clouds = [_read_cloud(f, n) for f, n in zip(files, _declared_points(files), strict=True)]
     names = [f.stem for f in files]
     data = {
         "points": np.concatenate([pts for pts, _ in clouds]).astype(np.float32),
@@ -119,7 +144,7 @@ def export_ply(scene: Scene, folder: str | os.PathLike) -> tuple[list[Path], lis
     Returns the files written and the names of segments without points,
     which have nothing to write (a PLY needs points) and are left out.
     """
-    import open3d as o3d
+    o3d = require("open3d")
 
     root = Path(folder)
     root.mkdir(parents=True, exist_ok=True)

@@ -35,11 +35,15 @@ import numpy as np
 
 from neurosym.atomic import atomic_output, write_text
 from neurosym.errors import SensorError
-from neurosym.scene import KINDS, MAX_SCENE_BYTES, NAME_PATTERN, Scene, validate
+from neurosym.extras import require
+from neurosym.jsonfile import read_json
+from neurosym.scene import KINDS, MAX_SCENE_BYTES, NAME_PATTERN, Scene, read_npy, validate
 from neurosym.sensors.cleaning import Cleaning, clean_segments
 
 #: Largest calibration or names file accepted (bytes): a few numbers, a line per segment.
 MAX_TEXT_BYTES = 1024 * 1024
+#: Largest image accepted (pixels); depth cameras make 0.3 to 4 megapixels.
+MAX_IMAGE_PIXELS = 40_000_000
 #: Millimetres per metre: the usual scale of 16-bit depth PNGs.
 DEPTH_SCALE = 1000.0
 #: How far a 3x3 rotation may be from orthonormal (calibration files carry rounded numbers).
@@ -122,10 +126,7 @@ def _read_text(path: str | os.PathLike) -> str:
 
 
 def _read_json(path: str | os.PathLike) -> object:
-    try:
-        return json.loads(_read_text(path))
-    except json.JSONDecodeError as exc:
-        raise _fail(path, f"not valid JSON ({exc.msg} at line {exc.lineno}).") from None
+    return read_json(path, "calibration file", SensorError, MAX_TEXT_BYTES)
 
 
 def _matrix(
@@ -257,16 +258,40 @@ def read_names(path: str | os.PathLike) -> tuple[SegmentName, ...]:
 @contextmanager
 def _quiet_open3d() -> Iterator[None]:
     """open3d prints its own warning for an unreadable file; ours names the file and the fix."""
-    import open3d as o3d
+    o3d = require("open3d")
 
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
         yield
+
+
+def _image_pixels(path: str | os.PathLike, what: str) -> None:
+    """Refuse an image whose header declares more pixels than a camera makes, before decoding.
+
+    A PNG of a few kilobytes can declare 100,000 x 100,000 pixels; decoding it
+    would allocate tens of gigabytes.  Pillow (matplotlib's image library)
+    reads only the header here; open3d decodes.
+    """
+    from PIL import Image
+
+    try:
+        with Image.open(path) as image:
+            width, height = image.size
+    except Exception as exc:  # untrusted bytes: any failure is the file's fault
+        reason = f"{type(exc).__name__}: {exc}"
+        raise _fail(path, f"cannot read the {what} image (not a PNG or JPEG: {reason}).") from None
+    if width * height > MAX_IMAGE_PIXELS:
+        raise _fail(
+            path,
+            f"the {what} image declares {width} x {height} pixels, over the cap of "
+            f"{MAX_IMAGE_PIXELS} pixels.",
+        )
 
 
 def _read_image(path: str | os.PathLike, what: str) -> np.ndarray:
     import open3d as o3d
 
     _check_size(path, MAX_SCENE_BYTES)
+    _image_pixels(path, what)
     with _quiet_open3d():
         image = o3d.io.read_image(str(path))
     if image.is_empty():
@@ -275,13 +300,9 @@ def _read_image(path: str | os.PathLike, what: str) -> np.ndarray:
 
 
 def _read_npy(path: str | os.PathLike, what: str) -> np.ndarray:
-    _check_size(path, MAX_SCENE_BYTES)
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except Exception as exc:  # untrusted bytes: any failure is the file's fault
-        raise _fail(path, f"not a readable .npy {what} ({type(exc).__name__}: {exc}).") from None
-    if not isinstance(arr, np.ndarray):
-        raise _fail(path, f"holds an .npz archive; a {what} is one .npy array.")
+    arr = read_npy(os.fspath(path), MAX_SCENE_BYTES, what, _fail)
+    if arr.ndim == 2 and arr.size > MAX_IMAGE_PIXELS:
+        raise _fail(path, f"the {what} has {arr.size} pixels, over the cap of {MAX_IMAGE_PIXELS}.")
     return arr
 
 
@@ -490,7 +511,7 @@ def scene_from_frame(
 
 
 def _write_png(path: Path, image: np.ndarray) -> None:
-    import open3d as o3d
+    o3d = require("open3d")
 
     with atomic_output(path, suffix=".png") as tmp:
         if not o3d.io.write_image(str(tmp), o3d.geometry.Image(np.ascontiguousarray(image))):

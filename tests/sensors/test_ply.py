@@ -77,7 +77,7 @@ def _write(folder: Path, files: dict[str, str]) -> None:
     "files, culprit, says",
     [
         ({"a.ply": "cloud", "empty.ply": EMPTY_PLY}, "empty.ply", "holds no points"),
-        ({"a.ply": "cloud", "b.ply": "not a ply"}, "b.ply", "holds no points"),
+        ({"a.ply": "cloud", "b.ply": "not a ply"}, "b.ply", "not a PLY point cloud"),
         ({"2cups.ply": "cloud"}, "2cups.ply", "does not match"),
         ({"a.ply": "cloud", "kinds.json": '{"b": "object"}'}, "kinds.json", "no cloud file"),
         ({"a.ply": "cloud", "kinds.json": '{"a": "thing"}'}, "kinds.json", "kind 'thing'"),

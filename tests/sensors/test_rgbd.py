@@ -207,7 +207,7 @@ def _bad_input(case: str, paths: dict[str, Path], tmp: Path) -> Path:
         ("intrinsics json", "not valid JSON"),
         ("intrinsics keys", "does not hold camera intrinsics"),
         ("calibrated size", "640x48"),
-        ("pickled npy", "not a readable .npy"),
+        ("pickled npy", "pickled Python objects"),
     ],
 )
 def test_bad_input_exits_2_naming_the_file_and_writes_nothing(
