@@ -6,6 +6,18 @@ loose for rotated meshes and cans) and contact is the engine's closest-point
 distance, both fed to
 :func:`neurosym.relations.relation_tensor`, the project's only definition of
 what a relation means.  Visibility comes from an observation's pixel counts.
+
+A part that is not one axis-aligned box (turned, or of several components:
+an L-shaped top, a shelf frame's three walls; ``neurosym.sim.parts``) would
+be misjudged by its box alone: an object in the notch of an L would be
+``inside`` it, one next to a turned bin inside the bin.  For every pair with
+such a part, :func:`part_relations` recomputes ``above``, ``below`` and
+``inside`` from the part's components, exactly (turned footprints compared
+by separating axes): ``above(a, b)`` holds when some component of ``a`` is
+above some component of ``b`` by the box definition, ``below`` mirrors it,
+and ``inside(a, b)`` when all of ``a`` lies in some component of ``b``.
+``left``/``right``/``front``/``behind`` keep the whole segment's box, which is
+where the segment is as the robot sees it, and contact is the engine's.
 """
 
 from __future__ import annotations
@@ -14,8 +26,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from neurosym.relations import CONTACT_TOLERANCE, RELATIONS, Boxes, box_gap, relation_tensor
+from neurosym.relations import (
+    CONTACT_TOLERANCE,
+    INSIDE_TOLERANCE,
+    RELATIONS,
+    Boxes,
+    box_gap,
+    relation_tensor,
+)
 from neurosym.sim.camera import Observation
+from neurosym.sim.parts import Rect, rotation
 from neurosym.sim.world import World
 
 #: A segment with fewer visible pixels than this is unobserved in that view.
@@ -83,6 +103,67 @@ def contact_matrix(world: World, boxes: Boxes | None = None) -> np.ndarray:
     return out
 
 
+def _rects(world: World, boxes: Boxes) -> list[list[Rect]]:
+    """Each segment's components: a part's own, an object's exact box."""
+    out = []
+    for i, b in enumerate(world.bodies):
+        if b.kind == "environment":
+            out.append(b.spec.rects())
+        else:
+            lo, hi = boxes.lo[i], boxes.hi[i]
+            out.append([Rect((lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0, lo[2], hi[2])])
+    return out
+
+
+def _overlap(a: Rect, b: Rect) -> bool:
+    """Whether the footprints' interiors meet: no side of either separates them."""
+    d = b.centre - a.centre
+    ra, rb = rotation(a.yaw), rotation(b.yaw)
+    for axis in (*ra.T, *rb.T):
+        reach_a = float(np.abs(ra.T @ axis) @ a.half)
+        reach_b = float(np.abs(rb.T @ axis) @ b.half)
+        if abs(float(d @ axis)) >= reach_a + reach_b:
+            return False
+    return True
+
+
+def _above(a: Rect, b: Rect) -> bool:
+    """The box definition of ``above`` (neurosym.relations) for one component pair."""
+    return (a.z_lo + a.z_hi) / 2 > b.z_hi and a.z_lo > (b.z_lo + b.z_hi) / 2 and _overlap(a, b)
+
+
+def _inside(a: list[Rect], a_lo: np.ndarray, a_hi: np.ndarray, b: Rect) -> bool:
+    """All of ``a``'s footprint within component ``b`` (give or take INSIDE_TOLERANCE), ``a``'s
+    bottom not below ``b``'s and its centre below ``b``'s top: the box definition, turned."""
+    corners = np.concatenate([r.corners() for r in a]) - b.centre
+    local = np.abs(corners @ rotation(b.yaw))
+    return bool(
+        np.all(local <= b.half + INSIDE_TOLERANCE)
+        and a_lo[2] >= b.z_lo - INSIDE_TOLERANCE
+        and (a_lo[2] + a_hi[2]) / 2 < b.z_hi
+    )
+
+
+def part_relations(world: World, boxes: Boxes, relations: np.ndarray) -> np.ndarray:
+    """``relations`` with above / below / inside of every pair with a turned or many-component
+    part recomputed from components (module docstring)."""
+    out = relations.copy()
+    rects = _rects(world, boxes)
+    plain = [b.kind == "object" or b.spec.plain for b in world.bodies]
+    above, below, inside = (RELATIONS.index(r) for r in ("above", "below", "inside"))
+    n = len(rects)
+    for i in range(n):
+        for j in range(n):
+            if i == j or (plain[i] and plain[j]):
+                continue
+            up = any(_above(a, b) for a in rects[i] for b in rects[j])
+            out[i, j, above] = out[j, i, below] = up
+            out[i, j, inside] = any(
+                _inside(rects[i], boxes.lo[i], boxes.hi[i], b) for b in rects[j]
+            )
+    return out
+
+
 def compute_labels(world: World, observation: Observation | None = None) -> Labels:
     """Labels of the world now; visibility from ``observation`` (all hidden without one)."""
     bodies = world.bodies
@@ -98,7 +179,7 @@ def compute_labels(world: World, observation: Observation | None = None) -> Labe
         types=tuple(b.type for b in bodies),
         boxes=boxes,
         contact=contact,
-        relations=relation_tensor(boxes, contact=contact),
+        relations=part_relations(world, boxes, relation_tensor(boxes, contact=contact)),
         position=boxes.centre,
         orientation=orientation,
         pixels=pixels,

@@ -76,8 +76,10 @@ def place_new_object(world: World, spec: ObjectSpec, rng: np.random.Generator) -
     body = None
     for _ in range(PLACE_TRIES):
         _, surf = _choose(rng, options)
-        x = rng.uniform(surf.lo[0] + radius, surf.hi[0] - radius)
-        y = rng.uniform(surf.lo[1] + radius, surf.hi[1] - radius)
+        x, y = surf.to_world(
+            rng.uniform(surf.lo[0] + radius, surf.hi[0] - radius),
+            rng.uniform(surf.lo[1] + radius, surf.hi[1] - radius),
+        )
         z = surf.z + spec.size[2] / 2.0 + CLEARANCE + 0.001
         yaw = rng.uniform(-math.pi, math.pi)
         pos = (float(x), float(y), float(z))
@@ -135,10 +137,13 @@ def free_spot(
     with probe(world, half) as pid:
         for _ in range(tries):
             part, surf = _choose(rng, candidates)
-            if surf.hi[0] - surf.lo[0] <= 2 * half[0] or surf.hi[1] - surf.lo[1] <= 2 * half[1]:
+            reach = surf.reach(half)  # the object's half extents along a turned surface's sides
+            if surf.hi[0] - surf.lo[0] <= 2 * reach[0] or surf.hi[1] - surf.lo[1] <= 2 * reach[1]:
                 continue
-            x = rng.uniform(surf.lo[0] + half[0], surf.hi[0] - half[0])
-            y = rng.uniform(surf.lo[1] + half[1], surf.hi[1] - half[1])
+            x, y = surf.to_world(
+                rng.uniform(surf.lo[0] + reach[0], surf.hi[0] - reach[0]),
+                rng.uniform(surf.lo[1] + reach[1], surf.hi[1] - reach[1]),
+            )
             centre = (float(x), float(y), surf.z + half[2] + CLEARANCE + 0.001)
             world.bc.resetBasePositionAndOrientation(pid, centre, (0.0, 0.0, 0.0, 1.0))
             if not collides(world, pid, ignore=(body.id,)):

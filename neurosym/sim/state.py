@@ -43,7 +43,17 @@ class SimState:
     camera: CameraSpec
 
     def to_dict(self) -> dict[str, Any]:
-        return {"format": SIM_FORMAT, **asdict(self)}
+        """The record; a part's ``yaw`` and ``components`` (and a surface's ``yaw``) only where
+        they are not the defaults, so that records of unturned furniture stay as they were."""
+        data = {"format": SIM_FORMAT, **asdict(self)}
+        for part in data["parts"]:
+            for key, default in (("yaw", 0.0), ("components", ())):
+                if part[key] == default:
+                    del part[key]
+            for surface in part["surfaces"]:
+                if surface["yaw"] == 0.0:
+                    del surface["yaw"]
+        return data
 
     def to_json(self) -> str:
         """Compact, key-sorted JSON; floats round-trip exactly (``repr``)."""
@@ -156,6 +166,7 @@ class _Reader:
                     self.number(sx["z"], f"{w}.z", -MAX_COORD, MAX_COORD),
                     self.number(sx["max_height"], f"{w}.max_height", 0.0, 5.0),
                     sx["container"],
+                    self.number(sx.get("yaw", 0.0), f"{w}.yaw", -math.pi, math.pi),
                 )
             )
         return PartSpec(
@@ -165,7 +176,21 @@ class _Reader:
             tuple(pieces),
             self.vector(d["colour"], f"{where}.colour", 4, 0.0, 1.0),
             tuple(surfaces),
+            self.number(d.get("yaw", 0.0), f"{where}.yaw", -math.pi, math.pi),
+            self.components(d.get("components", ()), f"{where}.components", len(pieces)),
         )
+
+    def components(self, data: Any, where: str, pieces: int) -> tuple[tuple[int, ...], ...]:
+        """Groups of piece indices: each piece in exactly one group (or no groups at all)."""
+        groups = tuple(
+            tuple(self.integer(k, f"{where}[{i}][{j}]", 0, pieces - 1) for j, k in enumerate(g))
+            for i, g in enumerate(self.items(data, where, MAX_PIECES))
+            if self.items(g, f"{where}[{i}]", MAX_PIECES, 1)
+        )
+        flat = sorted(k for g in groups for k in g)
+        if groups and flat != list(range(pieces)):
+            raise self.fail(where, f"must put each of the {pieces} pieces in exactly one group")
+        return groups
 
     def object(self, data: Any, where: str) -> ObjectSpec:
         keys = (

@@ -146,7 +146,7 @@ class World:
         return body
 
     def add_part(self, spec: PartSpec) -> Body:
-        """Add a fixed environment part made of its box pieces."""
+        """Add a fixed environment part made of its box pieces, turned by its yaw."""
         n = len(spec.pieces)
         halves = [list(pc.half_extents) for pc in spec.pieces]
         offsets = [list(pc.offset) for pc in spec.pieces]
@@ -159,7 +159,8 @@ class World:
             visualFramePositions=offsets,
             rgbaColors=[list(spec.colour)] * n,
         )
-        bid = self.bc.createMultiBody(0.0, col, vis, spec.position)
+        orn = p.getQuaternionFromEuler((0.0, 0.0, spec.yaw))
+        bid = self.bc.createMultiBody(0.0, col, vis, spec.position, orn)
         self.bc.changeDynamics(bid, -1, lateralFriction=FURNITURE_FRICTION)
         return self._register(Body(spec.name, bid, "environment", spec.type, spec))
 
