@@ -19,6 +19,7 @@ from safetensors.torch import load_file, save_file
 
 from neurosym.atomic import atomic_output, write_text
 from neurosym.errors import NeurosymError
+from neurosym.jsonfile import read_json
 from neurosym.model.base import LatentModel
 from neurosym.model.config import ModelConfig
 from neurosym.model.factory import build_model
@@ -27,6 +28,11 @@ WEIGHTS_FILE = "model.safetensors"
 CONFIG_FILE = "config.json"
 FORMAT = "neurosym-model"
 FORMAT_VERSION = 1
+#: Largest config.json read (bytes).
+MAX_CONFIG_BYTES = 1024 * 1024
+#: Largest model loaded: 100 times the shipped one, far beyond what plans on a CPU in time.
+MAX_PARAMETERS = 50_000_000
+MAX_WEIGHTS_BYTES = 4 * MAX_PARAMETERS + 16 * 1024 * 1024  # float32 and a header
 
 
 def save_checkpoint(
@@ -59,10 +65,7 @@ def read_checkpoint_config(directory: str | os.PathLike) -> tuple[ModelConfig, d
             f"{path}: no model configuration here; a checkpoint folder holds "
             f"{CONFIG_FILE} and {WEIGHTS_FILE} as written by `neurosym train`."
         )
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise NeurosymError(f"{path}: cannot read the model configuration ({exc}).") from None
+    record = read_json(path, "model configuration", cap=MAX_CONFIG_BYTES)
     if not isinstance(record, dict) or record.get("format") != FORMAT:
         raise NeurosymError(f"{path}: not a neurosym model configuration (format {FORMAT!r}).")
     if record.get("version") != FORMAT_VERSION:
@@ -102,10 +105,26 @@ def load_model(
     weights = root / WEIGHTS_FILE
     if not weights.is_file():
         raise NeurosymError(f"{weights}: the checkpoint has no weights file.")
+    with torch.device("meta"):  # sizes only: nothing is allocated for a config that lies
+        parameters = sum(p.numel() for p in build_model(config).parameters())
+    if parameters > MAX_PARAMETERS:
+        raise NeurosymError(
+            f"{root / CONFIG_FILE}: describes a model of {parameters} parameters, over the cap "
+            f"of {MAX_PARAMETERS}."
+        )
+    size = weights.stat().st_size
+    if size > MAX_WEIGHTS_BYTES:
+        raise NeurosymError(f"{weights}: {size} bytes, over the {MAX_WEIGHTS_BYTES}-byte cap.")
     try:
         state = load_file(str(weights))
     except (SafetensorError, OSError, ValueError) as exc:
         raise NeurosymError(f"{weights}: not a readable safetensors file ({exc}).") from None
+    for name, tensor in state.items():
+        if tensor.is_floating_point() and not torch.isfinite(tensor).all():
+            raise NeurosymError(
+                f"{weights}: tensor {name!r} holds NaN or inf; the weights are damaged (or "
+                "training diverged), so the model's predictions would be meaningless."
+            )
     model = build_model(config)
     try:
         model.load_state_dict(state, strict=True)

@@ -13,12 +13,52 @@ successor states per second at batch 256 (``benchmarks/successor_throughput.py``
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field, fields
 
 from neurosym.errors import NeurosymError
 from neurosym.relations import RELATIONS
 
 ARCHITECTURES = ("erdt", "gnn")
+#: Accepted range of every size.  A config.json comes with a downloaded checkpoint, so a
+#: size is bounded before it is allocated: ``max_ids: 1e9`` would ask for an embedding of
+#: a billion rows.  The ranges are wide: the shipped model uses width 96, 2 layers.
+SIZE_BOUNDS: dict[str, tuple[int, int]] = {
+    "points_per_segment": (8, 4096),
+    "max_ids": (2, 4096),
+    "width": (1, 2048),
+    "id_dim": (1, 1024),
+    "point_width": (1, 2048),
+    "heads": (1, 64),
+    "encoder_layers": (1, 32),
+    "dynamics_layers": (1, 32),
+    "ff_mult": (1, 16),
+    "decoder_hidden": (1, 4096),
+    "gnn_rounds": (1, 32),
+}
+
+
+def _is_name_tuple(value: object) -> bool:
+    return isinstance(value, tuple) and all(isinstance(x, str) for x in value)
+
+
+def _type_problems(config: ModelConfig) -> list[str]:
+    """Fields of the wrong JSON type (``"width": "128"``, ``"max_ids": 1e9``)."""
+    problems = []
+    for name in SIZE_BOUNDS:
+        value = getattr(config, name)
+        if not isinstance(value, int) or isinstance(value, bool):
+            problems.append(f"{name} is {value!r}, expected a whole number")
+    if not isinstance(config.dropout, (int, float)) or isinstance(config.dropout, bool):
+        problems.append(f"dropout is {config.dropout!r}, expected a number")
+    for name in ("arch", "domain"):
+        if not isinstance(getattr(config, name), str):
+            problems.append(f"{name} is {getattr(config, name)!r}, expected a string")
+    if not _is_name_tuple(config.relations) or not _is_name_tuple(config.support_skills):
+        problems.append("relations and support_skills must be lists of names")
+    if not all(isinstance(k, str) and _is_name_tuple(v) for k, v in config.skills.items()):
+        problems.append("skills must map each skill name to a list of parameter names")
+    return problems
 
 
 def _default_skills() -> dict[str, tuple[str, ...]]:
@@ -74,7 +114,9 @@ class ModelConfig:
         self.validate()
 
     def validate(self) -> None:
-        problems = []
+        problems = _type_problems(self)
+        if problems:  # the checks below compute with these values
+            raise NeurosymError("Invalid model configuration: " + "; ".join(problems) + ".")
         if self.arch not in ARCHITECTURES:
             problems.append(f"arch is {self.arch!r}, expected one of {', '.join(ARCHITECTURES)}")
         if not self.relations or len(set(self.relations)) != len(self.relations):
@@ -87,15 +129,21 @@ class ModelConfig:
                 problems.append(
                     f"skill {skill!r} has parameters {list(names)} but bounds {low} .. {high}"
                 )
+            elif not all(math.isfinite(x) for x in (*low, *high)):
+                problems.append(f"skill {skill!r} has a bound that is not a finite number")
             elif any(lo >= hi for lo, hi in zip(low, high, strict=True)):
                 problems.append(f"skill {skill!r} has a lower bound not below its upper bound")
         unknown = [s for s in self.support_skills if s not in self.skills]
         if unknown:
             problems.append(f"support_skills names unknown skill(s) {unknown}")
-        if self.width % self.heads:
+        if self.heads > 0 and self.width % self.heads:
             problems.append(f"width {self.width} is not divisible by heads {self.heads}")
-        if self.points_per_segment < 8:
-            problems.append(f"points_per_segment is {self.points_per_segment}, at least 8 needed")
+        for name, (low, high) in SIZE_BOUNDS.items():
+            value = getattr(self, name)
+            if not low <= value <= high:
+                problems.append(f"{name} is {value}, expected {low} to {high}")
+        if not 0.0 <= self.dropout < 1.0:
+            problems.append(f"dropout is {self.dropout}, expected at least 0 and below 1")
         if problems:
             raise NeurosymError("Invalid model configuration: " + "; ".join(problems) + ".")
 

@@ -77,7 +77,7 @@ def test_garbage_weights_are_an_error(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "text, match",
     [
-        ("{not json", "cannot read the model configuration"),
+        ("{not json", "the model configuration is not valid JSON"),
         ('{"format": "something-else"}', "not a neurosym model configuration"),
         ('{"format": "neurosym-model", "version": 99}', "format version 99"),
     ],
