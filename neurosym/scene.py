@@ -9,7 +9,6 @@ the key and what was expected.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -22,6 +21,7 @@ import numpy as np
 
 from neurosym.atomic import atomic_output
 from neurosym.errors import NeurosymError, SceneError
+from neurosym.jsonfile import parse_json
 from neurosym.relations import Boxes, boxes_from_points
 
 #: Largest scene file accepted (bytes); a partial view has thousands of points, not millions.
@@ -88,11 +88,9 @@ class Scene:
         """The simulator's recreation record (``sim`` key, JSON), if present."""
         if "sim" not in self.extra:
             return None
-        try:
-            return json.loads(str(self.extra["sim"]))
-        except json.JSONDecodeError as exc:
-            where = self.path or "<scene>"
-            raise SceneError(f"{where}: key 'sim' is not valid JSON ({exc}).") from None
+        where = f"{self.path or '<scene>'}: key 'sim'"
+        return parse_json(str(self.extra["sim"]).encode("utf-8", "replace"), where, "record",
+                          SceneError)
 
 
 def _fail(path: str, message: str) -> SceneError:

@@ -16,19 +16,21 @@ belongs to another task set or configuration.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import tempfile
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import closing
 from dataclasses import asdict, dataclass, field, replace
-from multiprocessing import get_context
 from pathlib import Path
-from typing import Protocol
 
 from neurosym.atomic import write_text
 from neurosym.bench.tasks import Task, TaskSet
+from neurosym.engines import Engine, Processes, ProgressBar
 from neurosym.errors import NeurosymError
+from neurosym.jsonfile import read_json
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.lang.goal import load_goal
 from neurosym.memory import ObjectMemory, predicted_motion
@@ -37,6 +39,7 @@ from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor, SuccessorStats
+from neurosym.planner.threads import use_planning_threads
 from neurosym.scene import Scene, load_scene
 from neurosym.sim.execute import SIM_SKILLS, execute_plan, goal_achieved
 from neurosym.sim.labels import Labels
@@ -291,30 +294,70 @@ def run_task(task: Task, config: EvalConfig, successor: Successor, domain: Domai
 # -- many tasks, resumably --------------------------------------------------
 
 
-class ProgressBar(Protocol):
-    def update(self, n: int = 1) -> object: ...
+@dataclass(frozen=True)
+class _Shared:
+    """What every task of one evaluation shares: the configuration and the model's files.
 
-    def close(self) -> object: ...
+    The model travels as bytes (None: the oracle), so that a worker on another
+    machine needs neither a copy of it nor a shared file system; ``digest`` names
+    them for the once-per-process load.
+    """
+
+    config: EvalConfig
+    model: dict[str, bytes] | None
+    digest: str
+    threads: int | None
+
+
+@dataclass(frozen=True)
+class _Job:
+    """One task and the bytes of the files a run reads (scene and goal)."""
+
+    task: Task
+    files: dict[str, bytes]
+
+
+def _shared(config: EvalConfig, threads: int | None) -> _Shared:
+    if config.model == "oracle":
+        return _Shared(config, None, "oracle", threads)
+    from neurosym.planner.latent import resolve_model_dir
+
+    folder = Path(resolve_model_dir(config.model))  # a missing model fails here, not in workers
+    files = {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
+    h = hashlib.sha256()
+    for name, data in files.items():
+        h.update(name.encode() + b"\0" + data)
+    return _Shared(config, files, h.hexdigest(), threads)
 
 
 _WORKER: dict = {}
 
 
-def _init_worker(config: EvalConfig, threads: int | None) -> None:
-    """Load the successor once per process; one torch thread each when processes share cores."""
-    if threads and config.model != "oracle":
-        import torch
+def _successor(shared: _Shared) -> tuple[Successor, Domain]:
+    """The successor, loaded once per process; one torch thread each when processes share
+    cores.  A model is unpacked into a folder of this process, kept while it is in use."""
+    if _WORKER.get("key") != (shared.config, shared.digest):
+        domain = default_domain()
+        model = "oracle"
+        if shared.model is not None:
+            if shared.threads:
+                use_planning_threads(shared.threads)
+            folder = tempfile.TemporaryDirectory(prefix="neurosym-model-")
+            for name, data in shared.model.items():
+                (Path(folder.name) / name).write_bytes(data)
+            _WORKER["model_folder"], model = folder, folder.name
+        _WORKER["successor"] = make_successor(model, domain)
+        _WORKER.update(key=(shared.config, shared.digest), domain=domain)
+    return _WORKER["successor"], _WORKER["domain"]
 
-        torch.set_num_threads(threads)
-    domain = default_domain()
-    _WORKER["domain"] = domain
-    _WORKER["successor"] = make_successor(config.model, domain)
 
-
-def _work(task: Task, config: EvalConfig, out: str) -> TaskResult:
-    result = run_task(task, config, _WORKER["successor"], _WORKER["domain"])
-    save_result(result, Path(out) / f"{task.id}.json")
-    return result
+def _work(shared: _Shared, job: _Job) -> TaskResult:
+    """One task, run from its files' bytes in a private folder: the caller writes the result."""
+    successor, domain = _successor(shared)
+    with tempfile.TemporaryDirectory(prefix="neurosym-eval-") as work:
+        for name, data in job.files.items():
+            (Path(work) / name).write_bytes(data)
+        return run_task(replace(job.task, folder=Path(work)), shared.config, successor, domain)
 
 
 def save_result(result: TaskResult, path: Path) -> None:
@@ -325,10 +368,9 @@ def _done(path: Path, task: Task, config: EvalConfig) -> TaskResult | None:
     """The finished result of ``task`` under ``config`` at ``path``, if there is one."""
     if not path.is_file():
         return None
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError:
-        return None  # a file we did not finish writing (atomic writes make this rare): redo
+    data = read_json(path, "benchmark result")
+    if not isinstance(data, dict):
+        raise NeurosymError(f"{path}: a benchmark result is a JSON object.")
     result = TaskResult.from_json(data, str(path))
     if result.config != config.as_json():
         raise NeurosymError(
@@ -349,19 +391,17 @@ def evaluate(
     results_dir: str | os.PathLike,
     workers: int = 1,
     progress: Callable[[int, int], ProgressBar] | None = None,
+    engine: Engine | None = None,
 ) -> list[TaskResult]:
     """Results of every task under ``config``, running only those not finished before.
 
     ``progress(total, done)`` makes a progress bar (tqdm's ``update`` and
-    ``close``); tasks run in ``workers`` processes when there is more than one.
+    ``close``); tasks run on ``engine`` (default: ``workers`` local processes),
+    and each result is written here as it arrives.
     """
     config = config.for_tasks(tasks)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise NeurosymError(f"workers must be an integer >= 1, got {workers!r}.")
-    if config.model != "oracle":  # a missing model fails here, not in every worker
-        from neurosym.planner.latent import resolve_model_dir
-
-        resolve_model_dir(config.model)
+    engine = engine or Processes(workers)
+    shared = _shared(config, 1 if engine.parallel else None)
     out = Path(results_dir)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, TaskResult] = {}
@@ -369,32 +409,19 @@ def evaluate(
     for task in tasks.tasks:
         done = _done(out / f"{task.id}.json", task, config)
         if done is None:
-            todo.append(task)
+            files = ("scene.npz", "goal.g")
+            todo.append(_Job(task, {name: (task.folder / name).read_bytes() for name in files}))
         else:
             results[task.id] = done
     bar = progress(len(tasks.tasks), len(results)) if progress else None
     try:
-        if todo and (workers == 1 or len(todo) == 1):
-            _init_worker(config, None)
-            for task in todo:
-                results[task.id] = _work(task, config, str(out))
+        running = engine.map(_work, shared, todo, name=lambda job: str(job.task.folder))
+        with closing(running):  # stopped early, the engine stops its workers at once
+            for _, result in running:
+                save_result(result, out / f"{result.id}.json")
+                results[result.id] = result
                 if bar is not None:
                     bar.update()
-        elif todo:
-            ctx = get_context("spawn")
-            with ProcessPoolExecutor(
-                workers, mp_context=ctx, initializer=_init_worker, initargs=(config, 1)
-            ) as pool:
-                futures = [pool.submit(_work, t, config, str(out)) for t in todo]
-                try:
-                    for f in as_completed(futures):
-                        r = f.result()
-                        results[r.id] = r
-                        if bar is not None:
-                            bar.update()
-                except BaseException:  # Ctrl-C or a bad input: stop, keep what is written
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    raise
     finally:
         if bar is not None:
             bar.close()

@@ -32,16 +32,21 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
+import tempfile
 import time
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from collections.abc import Callable
+from contextlib import closing
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from neurosym.atomic import write_text
+from neurosym.engines import Engine, Processes, ProgressBar
 from neurosym.errors import NeurosymError
+from neurosym.jsonfile import read_json
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.lang.goal import Goal, compile_goal, load_goal, scene_info
 from neurosym.plan import Plan, PlanStep, load_plan, save_plan
@@ -72,6 +77,8 @@ STEP_TRIES = 24
 #: Wall-clock bound on making one task (seconds); beyond it the set cannot be made.
 TASK_TIME_LIMIT = 300.0
 TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
+#: A task id names its folder and its result file, so it is one plain path part.
+TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*\Z")
 
 
 @dataclass(frozen=True)
@@ -412,64 +419,67 @@ def _replays(folder: Path, domain: Domain) -> bool:
     return execution.completed and goal_achieved(goal, domain, execution.after)[0]
 
 
-def make_task(
-    folder: Path,
-    task_id: str,
-    k: int,
-    env: str,
-    index: int,
-    settings: TaskSettings,
-    domain: Domain,
-) -> Task:
-    """Make one task in ``folder`` (replaced whole), trying world seeds until one works."""
+#: One task to make, as :meth:`TaskSettings.slots` lists it: (task id, k, environment, index).
+Slot = tuple[str, int, str, int]
+
+
+def make_task(settings: TaskSettings, slot: Slot) -> tuple[Task, dict[str, bytes]]:
+    """Make one task, trying world seeds until one works: its record and its files' bytes.
+
+    A pure function of the settings and the slot, so that any engine
+    (``neurosym.engines``) may run it on any machine: the witness is replayed from
+    real files in a private temporary folder, and :func:`write_task` puts them in
+    the set's folder.  The record's ``folder`` is the task id until then.
+    """
+    task_id, k, env, index = slot
+    domain = default_domain()
     deadline = time.perf_counter() + TASK_TIME_LIMIT
     reasons: dict[str, int] = {}
-    tmp = folder.with_name(f".{folder.name}.tmp")
-    for attempt in range(SEED_ATTEMPTS):
-        if time.perf_counter() > deadline:
-            break
-        rng = np.random.default_rng(np.random.SeedSequence([settings.seed, k, index, attempt]))
-        try:
-            scene, steps, chosen, labels, world_seed = _attempt(k, env, settings, rng, domain)
-        except _Rejected as why:
-            reasons[str(why)] = reasons.get(str(why), 0) + 1
-            continue
-        literals = [_literal_text(c, scene.names) for c in chosen]
-        text = _goal_text(task_id, k, env, literals)
-        goal = compile_goal(text, scene, domain)
-        _check_states(goal, domain, labels)
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir(parents=True)
-        save_scene(scene, tmp / "scene.npz")
-        write_text(tmp / "goal.g", text)
-        save_plan(_witness_plan(" and ".join(literals), steps, domain), tmp / "witness.json")
-        if not _replays(tmp, domain):
-            reasons["the witness did not replay"] = reasons.get("the witness did not replay", 0) + 1
-            continue
-        meta = {
-            "format": TASK_FORMAT,
-            "id": task_id,
-            "k": k,
-            "env": env,
-            "seed": world_seed,
-            "split": settings.split,
-            "index": index,
-            "attempt": attempt,
-            "literals": literals,
-            "moved": [s.object for s in steps],
-            "objects": sum(kd == "object" for kd in scene.kind),
-            "hidden_at_end": [
-                n
-                for n in labels[-1].hidden()
-                if labels[-1].kind[labels[-1].names.index(n)] == "object"
-            ],
-            "settings": settings.as_json(),
-        }
-        write_text(tmp / "meta.json", json.dumps(meta, indent=1) + "\n")
-        shutil.rmtree(folder, ignore_errors=True)
-        os.replace(tmp, folder)
-        return Task(task_id, k, env, world_seed, settings.split, tuple(literals), folder)
-    shutil.rmtree(tmp, ignore_errors=True)
+    with tempfile.TemporaryDirectory(prefix="neurosym-task-") as work:
+        tmp = Path(work)
+        for attempt in range(SEED_ATTEMPTS):
+            if time.perf_counter() > deadline:
+                break
+            rng = np.random.default_rng(np.random.SeedSequence([settings.seed, k, index, attempt]))
+            try:
+                scene, steps, chosen, labels, world_seed = _attempt(k, env, settings, rng, domain)
+            except _Rejected as why:
+                reasons[str(why)] = reasons.get(str(why), 0) + 1
+                continue
+            literals = [_literal_text(c, scene.names) for c in chosen]
+            text = _goal_text(task_id, k, env, literals)
+            goal = compile_goal(text, scene, domain)
+            _check_states(goal, domain, labels)
+            save_scene(scene, tmp / "scene.npz")
+            write_text(tmp / "goal.g", text)
+            save_plan(_witness_plan(" and ".join(literals), steps, domain), tmp / "witness.json")
+            if not _replays(tmp, domain):
+                why = "the witness did not replay"
+                reasons[why] = reasons.get(why, 0) + 1
+                continue
+            meta = {
+                "format": TASK_FORMAT,
+                "id": task_id,
+                "k": k,
+                "env": env,
+                "seed": world_seed,
+                "split": settings.split,
+                "index": index,
+                "attempt": attempt,
+                "literals": literals,
+                "moved": [s.object for s in steps],
+                "objects": sum(kd == "object" for kd in scene.kind),
+                "hidden_at_end": [
+                    n
+                    for n in labels[-1].hidden()
+                    if labels[-1].kind[labels[-1].names.index(n)] == "object"
+                ],
+                "settings": settings.as_json(),
+            }
+            write_text(tmp / "meta.json", json.dumps(meta, indent=1) + "\n")
+            files = {name: (tmp / name).read_bytes() for name in TASK_FILES}
+            task = Task(task_id, k, env, world_seed, settings.split, tuple(literals), Path(task_id))
+            return task, files
     summary = "; ".join(f"{why} ({n}x)" for why, n in sorted(reasons.items())) or "out of time"
     raise NeurosymError(
         f"could not make {task_id} ({k} steps, {env}, {settings.split} objects) from "
@@ -478,16 +488,24 @@ def make_task(
     )
 
 
+def write_task(out: Path, task: Task, files: dict[str, bytes]) -> Task:
+    """Put a made task's files in ``out/<id>``, replacing the folder whole."""
+    folder = out / task.id
+    tmp = folder.with_name(f".{folder.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name, data in files.items():
+        (tmp / name).write_bytes(data)
+    shutil.rmtree(folder, ignore_errors=True)
+    os.replace(tmp, folder)
+    return replace(task, folder=folder)
+
+
 # -- task sets --------------------------------------------------------------
 
 
 def _read_json(path: Path) -> dict:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise NeurosymError(f"{path}: cannot read it ({exc.strerror}).") from None
-    except json.JSONDecodeError as exc:
-        raise NeurosymError(f"{path}: not JSON (line {exc.lineno}: {exc.msg}).") from None
+    data = read_json(path, "task-set file")
     if not isinstance(data, dict):
         raise NeurosymError(f"{path}: expected a JSON object.")
     return data
@@ -525,15 +543,17 @@ def _finished(folder: Path, settings: TaskSettings, task_id: str, k: int, env: s
 def generate_tasks(
     out_dir: str | os.PathLike,
     settings: TaskSettings,
-    domain: Domain | None = None,
-    progress: Callable[[Iterator], Iterator] | None = None,
+    progress: Callable[[int, int], ProgressBar] | None = None,
+    workers: int = 1,
+    engine: Engine | None = None,
 ) -> TaskSet:
     """Make (or finish making) the task set of ``settings`` in ``out_dir``.
 
     Tasks an interrupted run finished are kept; an index of another set is
-    an error, so two sets never mix in one folder.
+    an error, so two sets never mix in one folder.  The missing tasks are made
+    on ``engine`` (default: ``workers`` local processes) and written here as
+    they arrive; ``progress(total, done)`` makes a progress bar.
     """
-    domain = domain or default_domain()
     out = Path(out_dir)
     index = out / "tasks.json"
     if index.exists():
@@ -545,11 +565,25 @@ def generate_tasks(
             )
     out.mkdir(parents=True, exist_ok=True)
     slots = settings.slots()
-    tasks = []
-    for task_id, k, env, i in progress(slots) if progress else slots:
-        folder = out / task_id
-        task = _finished(folder, settings, task_id, k, env)
-        tasks.append(task or make_task(folder, task_id, k, env, i, settings, domain))
+    made: dict[str, Task] = {}
+    for task_id, k, env, _ in slots:
+        task = _finished(out / task_id, settings, task_id, k, env)
+        if task is not None:
+            made[task_id] = task
+    todo = [slot for slot in slots if slot[0] not in made]
+    bar = progress(len(slots), len(made)) if progress else None
+    engine = engine or Processes(workers)
+    try:
+        results = engine.map(make_task, settings, todo, name=lambda slot: str(out / slot[0]))
+        with closing(results):  # stopped early, the engine stops its workers at once
+            for _, (task, files) in results:
+                made[task.id] = write_task(out, task, files)
+                if bar is not None:
+                    bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
+    tasks = [made[task_id] for task_id, *_ in slots]
     data = {
         "format": TASKS_FORMAT,
         "settings": settings.as_json(),
@@ -575,9 +609,20 @@ def load_tasks(folder: str | os.PathLike) -> TaskSet:
     for entry in data["tasks"]:
         if not isinstance(entry, dict) or not isinstance(entry.get("id"), str):
             raise NeurosymError(f"{index}: every task entry needs an 'id'.")
+        if not TASK_ID.match(entry["id"]):
+            raise NeurosymError(
+                f"{index}: task id {entry['id']!r} is not a folder name of the set; ids match "
+                "[A-Za-z0-9_][A-Za-z0-9_-]* (no '/', '..' or other path parts)."
+            )
         task_folder = root / entry["id"]
         missing = [f for f in TASK_FILES if not (task_folder / f).is_file()]
         if missing:
             raise NeurosymError(f"{task_folder}: missing {', '.join(missing)}.")
-        tasks.append(_task_from_meta(task_folder, _read_json(task_folder / "meta.json")))
+        task = _task_from_meta(task_folder, _read_json(task_folder / "meta.json"))
+        if task.id != entry["id"]:
+            raise NeurosymError(
+                f"{task_folder / 'meta.json'}: id {task.id!r} differs from the index's "
+                f"{entry['id']!r}; the results of a task are named after its id."
+            )
+        tasks.append(task)
     return TaskSet(root, settings, tuple(tasks))

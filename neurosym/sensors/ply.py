@@ -20,6 +20,7 @@ import numpy as np
 from neurosym.atomic import atomic_output, write_text
 from neurosym.errors import SensorError
 from neurosym.extras import require
+from neurosym.jsonfile import read_json
 from neurosym.scene import KINDS, MAX_POINTS, MAX_SCENE_BYTES, NAME_PATTERN, Scene, validate
 from neurosym.sensors.cloud_header import check_cloud_header
 from neurosym.sensors.rgbd import MAX_TEXT_BYTES
@@ -79,13 +80,7 @@ def _declared_points(files: list[Path]) -> list[int]:
 
 def _read_kinds(path: Path, names: list[str]) -> tuple[str, ...]:
     """``kinds.json`` ({name: kind}) for exactly the folder's segments."""
-    size = path.stat().st_size
-    if size > MAX_TEXT_BYTES:
-        raise SensorError(f"{path}: file is {size} bytes, over the {MAX_TEXT_BYTES}-byte cap.")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise SensorError(f"{path}: not valid JSON ({exc}).") from None
+    data = read_json(path, "kinds file", SensorError, MAX_TEXT_BYTES)
     if not isinstance(data, dict):
         raise SensorError(f'{path}: expected an object {{"name": "object" | "environment"}}.')
     extra = sorted(set(data) - set(names))
