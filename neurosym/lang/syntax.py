@@ -47,13 +47,27 @@ def read_source(path: str | os.PathLike, error: type[SourceError], what: str) ->
 
 
 def decode_source(data: bytes, path: str, error: type[SourceError], what: str) -> str:
-    """UTF-8 text (a byte-order mark is dropped); anything else is not a source file."""
+    """UTF-8 text (a byte-order mark is dropped); anything else is not a source file.
+
+    A control character (NUL, ESC, ...) is refused without echoing its line:
+    printed raw it would garble, or drive, the user's terminal.
+    """
     try:
-        return data.decode("utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = data[: exc.start].count(b"\n") + 1
         raise error(path, "", Span(line, 1), f"the {what} file is not UTF-8 text "
                     f"(byte {exc.start} cannot be decoded).") from None
+    control = _CONTROL.search(text)
+    if control:
+        before = text[: control.start()]
+        span = Span(before.count("\n") + 1, control.start() - before.rfind("\n"))
+        raise error(path, "", span, f"the {what} file holds the control character "
+                    f"{control.group()!r}; a {what} file is plain text.")
+    return text
+
+
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
 
 
 def token_span(token: Token) -> Span:
@@ -96,7 +110,7 @@ class Grammar:
 
     lark: Lark
     words: Mapping[str, str]  # terminal name -> "a relation name"
-    comment: str  # the character that starts a comment
+    comment: str  # the characters that start a comment
 
     def describe(self, terminal: str) -> str:
         if terminal in self.words:
@@ -133,7 +147,7 @@ def _previous_token(text: str, offset: int, comment: str) -> tuple[str, int] | N
     last = None
     pos = 0
     while pos < offset:
-        if text[pos] == comment:
+        if text[pos] in comment:
             nl = text.find("\n", pos)
             pos = len(text) if nl < 0 else nl
             continue
