@@ -39,7 +39,32 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--heldout-fraction",
         type=float,
         default=0.2,
-        help="share of episodes drawn from the held-out object library",
+        help="share of episodes drawn from the held-out object library (with --objects mixed)",
+    )
+    c.add_argument(
+        "--objects",
+        default="mixed",
+        help="object split of every episode: mixed (a --heldout-fraction of episodes draws "
+        "held-out objects; default), train or heldout",
+    )
+    c.add_argument(
+        "--library",
+        default="classic",
+        help="object library: classic (the shipped model's; default) or extended (adds "
+        "random_urdfs meshes, bars, thin plates, tall bottles, small and large cubes)",
+    )
+    c.add_argument(
+        "--camera",
+        default="default",
+        help="camera range: default (the original narrow one), wide (training range of a head "
+        "or wrist camera) or heldout (disjoint from wide); docs/ARCHITECTURE.md has the numbers",
+    )
+    c.add_argument(
+        "--heldout-family",
+        default=None,
+        metavar="NAME",
+        help="furniture family held out of training: recorded in the manifest, its episodes "
+        "reported apart by evaluate-model",
     )
     c.add_argument(
         "--occlusion-rate",
@@ -85,6 +110,10 @@ def run_collect(args: argparse.Namespace) -> int:
         heldout_fraction=args.heldout_fraction,
         occlusion_rate=args.occlusion_rate,
         noise=args.noise,
+        camera=args.camera,
+        object_split=args.objects,
+        object_library=args.library,
+        heldout_family=args.heldout_family,
     )
     manifest = collect(args.out, settings, workers=args.workers, progress=not args.quiet)
     run = manifest["last_run"]

@@ -39,6 +39,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     e = sub.add_parser(
         "evaluate-model",
         help="relation F1 now and after 1-3 predicted steps, pose error, movable accuracy",
+        description="Relation F1 at the observed step and after 1-3 predicted steps, per "
+        "environment family, object split and (where the dataset marks one) held-out "
+        "furniture family, and per pair class (object-object, object-environment, "
+        "environment-environment); pose error and movable accuracy.",
     )
     e.add_argument("run", help="model directory (a training run or the shipped model)")
     e.add_argument("--data", required=True, help="dataset folder")
@@ -89,7 +93,12 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     from neurosym.model.checkpoint import load_model
     from neurosym.model.data import load_episodes
-    from neurosym.model.evaluate import evaluate_episodes, format_confusion, format_report
+    from neurosym.model.evaluate import (
+        evaluate_episodes,
+        format_confusion,
+        format_pair_classes,
+        format_report,
+    )
     from neurosym.outputs import check_outputs
 
     check_outputs([args.run, args.data], {"--out": args.out})
@@ -110,6 +119,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
         raise NeurosymError(f"{args.data}: no {args.split} episodes to evaluate.")
     metrics = evaluate_episodes(model, manifest, episodes, chosen)
     print(format_report(metrics))
+    print()
+    print(format_pair_classes(metrics))
     print()
     print(format_confusion(metrics))
     if args.out:

@@ -21,6 +21,7 @@ import pybullet as p
 
 from neurosym.sensors.cleaning import Cleaning, clean_segments
 from neurosym.sensors.rgbd import Intrinsics, RGBDFrame, SegmentName, backproject
+from neurosym.sim.errors import FamilyError
 from neurosym.sim.noise import SensorNoise, corrupt
 
 if TYPE_CHECKING:
@@ -79,19 +80,118 @@ def _r(x: float) -> float:
     return float(round(float(x), 6))
 
 
-def sample_camera(rng: np.random.Generator, look_at: np.ndarray) -> CameraSpec:
-    """A camera near CAMERA_EYE aimed at ``look_at`` give or take AIM_JITTER_DEG."""
-    eye = np.asarray(CAMERA_EYE) + rng.uniform(-CAMERA_JITTER, CAMERA_JITTER, size=3)
+@dataclass(frozen=True)
+class CameraRange:
+    """Where an episode's camera may be, what it sees with, and which poses it must avoid.
+
+    The eye is drawn one of two ways.  With ``eye`` set it lies in a box of
+    ``eye_jitter`` metres per axis around that fixed position: the original
+    narrow camera, kept as the ``default`` preset so that the data the shipped
+    model was trained on stays reproducible (it draws exactly the numbers it
+    always drew).  Without it the eye orbits the furniture as a robot's head or
+    wrist camera would: ``height`` metres above the floor, ``distance`` metres
+    from the furniture's centre in the floor plane, at an azimuth within
+    ``yaw`` degrees of straight in front (the robot's side, -y).
+
+    Either way the camera looks at the furniture's centre turned by up to
+    ``aim_jitter`` degrees in yaw and pitch (well inside half the field of
+    view, so the furniture stays in the picture), with a vertical field of
+    view drawn from ``fov`` and an image size from ``resolutions``.  A fixed
+    choice (equal bounds, one resolution) draws nothing.  ``avoid`` names a
+    range whose (height, |yaw|) box an orbiting eye must stay out of: that is
+    how the held-out range is kept disjoint from the training one.
+    """
+
+    name: str
+    eye: tuple[float, float, float] | None = None
+    eye_jitter: float = 0.0
+    height: tuple[float, float] = (0.4, 1.2)
+    distance: tuple[float, float] = (0.5, 1.5)
+    yaw: float = 35.0
+    aim_jitter: float = 5.0
+    fov: tuple[float, float] = (40.0, 70.0)
+    resolutions: tuple[tuple[int, int], ...] = ((320, 240), (400, 300), (480, 360), (640, 480))
+    avoid: CameraRange | None = None
+
+    def holds(self, height: float, yaw: float) -> bool:
+        """Whether an orbiting eye at ``height`` metres and azimuth ``yaw`` degrees is in range."""
+        return (
+            self.height[0] <= height <= self.height[1]
+            and abs(yaw) <= self.yaw
+            and not (self.avoid is not None and self.avoid.holds(height, yaw))
+        )
+
+
+#: The original narrow camera (see the module constants), the library's and collector's default.
+DEFAULT_CAMERA = CameraRange(
+    "default",
+    eye=CAMERA_EYE,
+    eye_jitter=CAMERA_JITTER,
+    aim_jitter=AIM_JITTER_DEG,
+    fov=(FOV_DEG, FOV_DEG),
+    resolutions=((WIDTH, HEIGHT),),
+)
+#: Training range of a robot's head or wrist camera: low to middle heights, |yaw| <= 25 degrees.
+WIDE_CAMERA = CameraRange("wide", height=(0.4, 0.9), yaw=25.0)
+#: Held-out range: the same bounds as the whole span (height 0.4-1.2 m, |yaw| <= 35 degrees)
+#: minus the training box, so every held-out eye is above 0.9 m or more than 25 degrees aside.
+HELDOUT_CAMERA = CameraRange("heldout", height=(0.4, 1.2), yaw=35.0, avoid=WIDE_CAMERA)
+CAMERA_RANGES: dict[str, CameraRange] = {
+    r.name: r for r in (DEFAULT_CAMERA, WIDE_CAMERA, HELDOUT_CAMERA)
+}
+#: Orbit draws before giving up on a range whose ``avoid`` leaves (almost) nothing.
+ORBIT_TRIES = 1000
+
+
+def camera_range(name: str) -> CameraRange:
+    """The preset called ``name``; a :class:`FamilyError` naming the presets otherwise."""
+    if name not in CAMERA_RANGES:
+        raise FamilyError(f"unknown camera range {name!r}; use one of {', '.join(CAMERA_RANGES)}.")
+    return CAMERA_RANGES[name]
+
+
+def _orbit_eye(rng: np.random.Generator, look_at: np.ndarray, span: CameraRange) -> np.ndarray:
+    for _ in range(ORBIT_TRIES):
+        height = rng.uniform(*span.height)
+        yaw = rng.uniform(-span.yaw, span.yaw)
+        if span.holds(height, yaw):
+            distance = rng.uniform(*span.distance)
+            a = math.radians(yaw)
+            return np.array(
+                [look_at[0] + distance * math.sin(a), look_at[1] - distance * math.cos(a), height]
+            )
+    raise ValueError(f"camera range {span.name!r} leaves no pose outside the range it avoids.")
+
+
+def _draw(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
+    return bounds[0] if bounds[0] == bounds[1] else float(rng.uniform(*bounds))
+
+
+def sample_camera(
+    rng: np.random.Generator, look_at: np.ndarray, span: CameraRange = DEFAULT_CAMERA
+) -> CameraSpec:
+    """A camera of ``span`` aimed at ``look_at`` give or take its aim jitter."""
+    if span.eye is not None:
+        eye = np.asarray(span.eye) + rng.uniform(-span.eye_jitter, span.eye_jitter, size=3)
+    else:
+        eye = _orbit_eye(rng, np.asarray(look_at, float), span)
     d = np.asarray(look_at, float) - eye
     dist = float(np.linalg.norm(d))
-    yaw = math.atan2(d[1], d[0]) + math.radians(rng.uniform(-AIM_JITTER_DEG, AIM_JITTER_DEG))
-    pitch = math.asin(d[2] / dist) + math.radians(rng.uniform(-AIM_JITTER_DEG, AIM_JITTER_DEG))
+    yaw = math.atan2(d[1], d[0]) + math.radians(rng.uniform(-span.aim_jitter, span.aim_jitter))
+    pitch = math.asin(d[2] / dist) + math.radians(rng.uniform(-span.aim_jitter, span.aim_jitter))
     direction = np.array(
         [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)]
     )
     target = eye + dist * direction
+    fov = _draw(rng, span.fov)
+    k = int(rng.integers(len(span.resolutions))) if len(span.resolutions) > 1 else 0
+    width, height = span.resolutions[k]
     return CameraSpec(
-        (_r(eye[0]), _r(eye[1]), _r(eye[2])), (_r(target[0]), _r(target[1]), _r(target[2]))
+        (_r(eye[0]), _r(eye[1]), _r(eye[2])),
+        (_r(target[0]), _r(target[1]), _r(target[2])),
+        fov=_r(fov),
+        width=width,
+        height=height,
     )
 
 

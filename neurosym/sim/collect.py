@@ -31,8 +31,10 @@ from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.relations import RELATIONS, support_under
 from neurosym.scene import atomic_savez, sample_points
+from neurosym.sim.camera import camera_range
 from neurosym.sim.labels import Labels, newly_hidden
 from neurosym.sim.noise import SensorNoise
+from neurosym.sim.objects import LIBRARIES
 from neurosym.sim.proposals import Proposal, occluding_place, occluding_push, random_skill
 from neurosym.sim.scenes import generate_world, observe
 from neurosym.sim.world import World
@@ -52,6 +54,17 @@ class CollectSettings:
     so a noisy and a clean collection with one seed run the same skills).  It
     is off here so that library callers keep the exact views they always had;
     the ``neurosym collect`` command turns it on unless given ``--no-noise``.
+
+    What the worlds are drawn from, for an honest held-out protocol:
+    ``camera`` names a :data:`neurosym.sim.camera.CAMERA_RANGES` preset;
+    ``object_split`` is ``mixed`` (a ``heldout_fraction`` of the episodes
+    draws held-out objects), ``train`` or ``heldout`` (every episode), and
+    ``object_library`` a :data:`neurosym.sim.objects.LIBRARIES` entry;
+    ``heldout_family`` names a furniture family held out of training, whose
+    episodes (if ``envs`` has it) the evaluation reports apart.  The defaults
+    draw exactly the worlds they always drew; ``train`` and ``heldout`` keep
+    every episode's world seed, so two collections differing only there
+    share their furniture and cameras.
     """
 
     envs: tuple[str, ...] = FAMILIES
@@ -66,6 +79,10 @@ class CollectSettings:
     push_rate: float = 0.45
     objects: tuple[int, int] = (2, 6)
     noise: bool = False
+    camera: str = "default"
+    object_split: str = "mixed"
+    object_library: str = "classic"
+    heldout_family: str | None = None
 
     @property
     def shards(self) -> int:
@@ -118,10 +135,15 @@ def _sample_observation(scene, n: int, rng: np.random.Generator) -> tuple[np.nda
 WORLD_TRIES = 20
 
 
-def _world_with_objects(env: str, seed: int, split: str, count: int) -> World:
+def _world_with_objects(
+    env: str, seed: int, split: str, count: int, settings: CollectSettings
+) -> World:
     """A generated world holding at least one object (tiny furniture can fit none)."""
+    span = camera_range(settings.camera)
     for attempt in range(WORLD_TRIES):
-        world = generate_world(env, seed + attempt * 7919, split, count)
+        world = generate_world(
+            env, seed + attempt * 7919, split, count, span, settings.object_library
+        )
         if world.objects():
             return world
         world.close()
@@ -157,7 +179,7 @@ def collect_episode(
     split = "heldout" if heldout else "train"
     noise = SensorNoise() if settings.noise else None
     noise_rng = np.random.default_rng([seed, 2])
-    with _world_with_objects(env, seed, split, count) as world:
+    with _world_with_objects(env, seed, split, count, settings) as world:
         scene, labels = observe(world, noise, noise_rng)
         s = scene.num_segments
         if s > smax:
@@ -202,6 +224,8 @@ def _episode_plan(settings: CollectSettings, index: int) -> tuple[str, int, bool
     rng = np.random.default_rng([settings.seed, index, 7])
     env = settings.envs[index % len(settings.envs)]
     heldout = bool(rng.random() < settings.heldout_fraction)
+    if settings.object_split != "mixed":
+        heldout = settings.object_split == "heldout"
     world_seed = int(rng.integers(0, 2**31 - 1))
     return env, world_seed, heldout
 
@@ -226,6 +250,37 @@ def collect_shard(out_dir: str, shard: int, settings: CollectSettings) -> tuple[
     return name, len(episodes) * settings.steps, time.perf_counter() - start
 
 
+#: Settings a manifest written before they existed implies.
+_ORIGINAL_WORLDS = {
+    "noise": False,
+    "camera": "default",
+    "object_split": "mixed",
+    "object_library": "classic",
+    "heldout_family": None,
+}
+OBJECT_SPLITS = ("mixed", "train", "heldout")
+
+
+def check_world_settings(settings: CollectSettings) -> None:
+    """Reject world settings the simulator does not know, naming the setting and the choices."""
+    camera_range(settings.camera)
+    if settings.object_split not in OBJECT_SPLITS:
+        raise NeurosymError(
+            f"unknown object split {settings.object_split!r}; "
+            f"use one of {', '.join(OBJECT_SPLITS)}."
+        )
+    if settings.object_library not in LIBRARIES:
+        raise NeurosymError(
+            f"unknown object library {settings.object_library!r}; "
+            f"use one of {', '.join(LIBRARIES)}."
+        )
+    if settings.heldout_family is not None and settings.heldout_family not in FAMILIES:
+        raise NeurosymError(
+            f"unknown held-out family {settings.heldout_family!r}; "
+            f"expected one of {', '.join(FAMILIES)}."
+        )
+
+
 def _manifest(settings: CollectSettings, domain: Domain, finished: list[str]) -> dict:
     return {
         "format": MANIFEST_FORMAT,
@@ -242,6 +297,7 @@ def _manifest(settings: CollectSettings, domain: Domain, finished: list[str]) ->
         "settings": {
             k: list(v) if isinstance(v, tuple) else v for k, v in asdict(settings).items()
         },
+        "camera_range": asdict(camera_range(settings.camera)),
         "shards": sorted(finished),
         "episodes": sum(_shard_size(settings, s) for s in _indices(finished)),
         "transitions": sum(_shard_size(settings, s) for s in _indices(finished)) * settings.steps,
@@ -269,7 +325,8 @@ def _resume(out: Path, settings: CollectSettings) -> list[str]:
     mine = _manifest(settings, default_domain(), [])["settings"]
     theirs = old.get("settings")
     if isinstance(theirs, dict):
-        theirs = {"noise": False, **theirs}  # written before the field existed: clean views
+        # written before the fields existed: clean views of the original worlds
+        theirs = {**_ORIGINAL_WORLDS, **theirs}
     if theirs != mine:
         raise NeurosymError(
             f"{out}: holds a dataset collected with other settings ({old.get('settings')}); "
@@ -287,6 +344,7 @@ def collect(
             raise NeurosymError(f"unknown environment {env!r}; expected {', '.join(FAMILIES)}.")
     if settings.episodes < 1 or settings.steps < 1:
         raise NeurosymError("collect needs at least one episode of at least one step.")
+    check_world_settings(settings)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     domain = default_domain()

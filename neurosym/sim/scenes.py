@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from neurosym.scene import Scene
-from neurosym.sim.camera import Observation, render, sample_camera
+from neurosym.sim.camera import DEFAULT_CAMERA, CameraRange, Observation, render, sample_camera
 from neurosym.sim.errors import SimStateError
 from neurosym.sim.furniture import sample_furniture
 from neurosym.sim.labels import MIN_VISIBLE_POINTS, Labels, compute_labels
@@ -28,16 +28,25 @@ INITIAL_SETTLE_STEPS = 720
 
 
 def generate_world(
-    family: str, seed: int, split: str = "train", num_objects: int | None = None
+    family: str,
+    seed: int,
+    split: str = "train",
+    num_objects: int | None = None,
+    camera_range: CameraRange = DEFAULT_CAMERA,
+    library: str = "classic",
 ) -> World:
-    """A settled random world of ``family`` with objects from ``split``."""
+    """A settled random world of ``family`` with objects from ``split`` of ``library``.
+
+    The camera is drawn from ``camera_range`` (:mod:`neurosym.sim.camera`'s
+    presets); the defaults draw exactly what they always drew.
+    """
     rng = np.random.default_rng(seed)
     parts = sample_furniture(family, rng)
     bounds = [pt.bounds() for pt in parts]
     lo = np.min([b[0] for b in bounds], axis=0)
     hi = np.max([b[1] for b in bounds], axis=0)
     look_at = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.6 * hi[2]])
-    camera = sample_camera(rng, look_at)
+    camera = sample_camera(rng, look_at, camera_range)
     count = (
         int(rng.integers(NUM_OBJECTS[0], NUM_OBJECTS[1] + 1))
         if num_objects is None
@@ -48,7 +57,7 @@ def generate_world(
         for part in parts:
             world.add_part(part)
         for _ in range(count):
-            place_new_object(world, sample_object(rng, split), rng)
+            place_new_object(world, sample_object(rng, split, library), rng)
         world.settle(INITIAL_SETTLE_STEPS)
     except BaseException:
         world.close()

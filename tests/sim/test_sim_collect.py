@@ -255,7 +255,14 @@ def test_a_folder_collected_with_other_settings_is_refused(tiny: Path, tmp_path:
 
 @pytest.mark.parametrize(
     "change, message",
-    [({"envs": ("kitchen",)}, "unknown environment"), ({"episodes": 0}, "at least one")],
+    [
+        ({"envs": ("kitchen",)}, "unknown environment"),
+        ({"episodes": 0}, "at least one"),
+        ({"camera": "fisheye"}, "unknown camera range 'fisheye'; use one of default, wide"),
+        ({"object_split": "all"}, "unknown object split 'all'; use one of mixed, train"),
+        ({"object_library": "ycb"}, "unknown object library 'ycb'; use one of classic"),
+        ({"heldout_family": "kitchen"}, "unknown held-out family 'kitchen'"),
+    ],
 )
 def test_bad_settings_are_user_errors(change: dict, message: str, tmp_path: Path) -> None:
     with pytest.raises(NeurosymError, match=message):
@@ -334,3 +341,66 @@ def test_the_model_loader_reads_a_collected_dataset(tiny: Path, tiny_arrays: dic
     # every observed segment is present to the encoder; padding never is
     assert episodes.present[a["observed"]].all()
     assert not episodes.present[~np.broadcast_to(a["valid"][:, None], a["observed"].shape)].any()
+
+
+def test_object_splits_keep_the_world_seeds_and_force_the_flag() -> None:
+    mixed = CollectSettings(episodes=40, seed=4)
+    flags = set()
+    for e in range(40):
+        env, seed, held = collect_mod._episode_plan(mixed, e)
+        flags.add(held)
+        for split in ("train", "heldout"):
+            forced = CollectSettings(episodes=40, seed=4, object_split=split)
+            assert collect_mod._episode_plan(forced, e) == (env, seed, split == "heldout")
+    assert flags == {True, False}
+
+
+def test_the_world_draws_its_camera_from_the_chosen_range() -> None:
+    from neurosym.sim.camera import HELDOUT_CAMERA
+
+    settings = CollectSettings(camera="heldout", object_library="extended")
+    with collect_mod._world_with_objects("table", 12, "heldout", 3, settings) as world:
+        boxes = [world.box(b.name) for b in world.bodies if b.kind == "environment"]
+        centre = (np.min([lo for lo, _ in boxes], axis=0) + np.max([hi for _, hi in boxes], axis=0))
+        cam = world.camera
+        dx, dy = cam.eye[0] - centre[0] / 2, cam.eye[1] - centre[1] / 2
+        assert HELDOUT_CAMERA.holds(cam.eye[2], float(np.degrees(np.arctan2(dx, -dy))))
+        assert 40.0 <= cam.fov <= 70.0 and (cam.width, cam.height) in HELDOUT_CAMERA.resolutions
+        assert world.objects() and all(o.spec.split == "heldout" for o in world.objects())
+
+
+def test_a_heldout_collection_records_its_world_settings(tmp_path: Path) -> None:
+    settings = CollectSettings(
+        envs=("table", "shelf"),
+        episodes=2,
+        steps=1,
+        points=8,
+        episodes_per_shard=2,
+        camera="heldout",
+        object_split="heldout",
+        object_library="extended",
+        heldout_family="shelf",
+    )
+    manifest = collect(tmp_path, settings, progress=False)
+    s = manifest["settings"]
+    assert (s["camera"], s["object_split"], s["object_library"], s["heldout_family"]) == (
+        "heldout",
+        "heldout",
+        "extended",
+        "shelf",
+    )
+    assert manifest["camera_range"]["name"] == "heldout"
+    assert manifest["camera_range"]["avoid"]["name"] == "wide"
+    a = concat(read_shards(tmp_path))
+    assert a["heldout"].all()
+    assert list(a["env"]) == [FAMILIES.index("table"), FAMILIES.index("shelf")]
+
+
+def test_a_manifest_from_before_the_world_settings_resumes(tiny: Path, tmp_path: Path) -> None:
+    for name in SHARDS:
+        (tmp_path / name).write_bytes((tiny / name).read_bytes())
+    old = json.loads((tiny / "manifest.json").read_text(encoding="utf-8"))
+    for key in ("noise", "camera", "object_split", "object_library", "heldout_family"):
+        del old["settings"][key]
+    (tmp_path / "manifest.json").write_text(json.dumps(old), encoding="utf-8")
+    assert collect(tmp_path, TINY, progress=False)["last_run"]["transitions"] == 0
