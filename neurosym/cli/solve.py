@@ -25,12 +25,23 @@ from neurosym.memory import (
 )
 from neurosym.outputs import check_outputs
 from neurosym.plan import Plan, load_plan, plan_file, save_plan
-from neurosym.planner.export import summary, to_dot, to_html
+from neurosym.planner.export import DOT_DEPTH, DOT_TOP, summary, to_dot, to_html
 from neurosym.planner.registry import PLANNERS
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
 from neurosym.planner.tree import tree_from_json
 from neurosym.scene import Scene, limit_points, load_scene
+
+
+def _count(text: str) -> int:
+    """A whole number >= 0 for a command-line option (argparse reports anything else)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,6 +60,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tree", help="write the search tree as JSON here")
     p.add_argument("--html", help="write the search tree as a self-contained HTML page here")
     p.add_argument("--dot", help="write the search tree as Graphviz DOT here")
+    p.add_argument(
+        "--dot-depth",
+        type=_count,
+        default=DOT_DEPTH,
+        help="DOT: draw nodes down to this depth (the plan branch always; a large number: all)",
+    )
+    p.add_argument(
+        "--dot-top",
+        type=_count,
+        default=DOT_TOP,
+        help="DOT: best-scoring children drawn per node (0: the plan branch only)",
+    )
     d = SearchConfig()
     p.add_argument("--max-nodes", type=int, default=d.max_nodes, help="nodes to expand at most")
     p.add_argument("--max-depth", type=int, default=d.max_depth, help="steps in a plan at most")
@@ -167,7 +190,7 @@ def run_solve(args: argparse.Namespace) -> int:
     for path, text in (
         (args.tree, lambda: json.dumps(result.tree.to_json()) + "\n"),
         (args.html, lambda: to_html(result.tree, plan.goal)),
-        (args.dot, lambda: to_dot(result.tree)),
+        (args.dot, lambda: to_dot(result.tree, args.dot_depth, args.dot_top)),
     ):
         if path:
             write_text(path, text())

@@ -7,13 +7,13 @@ why none was found.  JSON is the lossless export; DOT and HTML render it.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from neurosym.errors import NeurosymError
+from neurosym.jsonfile import read_json
 from neurosym.planner.actions import Action
 
 TREE_FORMAT = "neurosym-search-tree/1"
@@ -80,16 +80,44 @@ class SearchTree:
             return "start"
         return node.action.describe(self.names, self.param_names[node.action.skill])
 
+    def _call(self, skill: str, target: int, support: int, params: tuple[float, ...]) -> dict:
+        return {
+            "skill": skill,
+            "object": self.names[target],
+            "support": self.names[support] if support >= 0 else None,
+            "params": dict(zip(self.param_names[skill], params, strict=True)),
+        }
+
+    def _rejected_json(self, n: Node) -> dict:
+        examples = [
+            {**self._call(r.skill, r.target, r.support, r.params), "reason": r.reason}
+            for r in n.rejected_examples
+        ]
+        return {"counts": dict(n.rejected), "examples": examples}
+
     def to_json(self) -> dict:
         def action(a: Action | None) -> dict | None:
             if a is None:
                 return None
-            return {
-                "skill": a.skill,
-                "object": self.names[a.target],
-                "support": self.names[a.support] if a.support >= 0 else None,
-                "params": dict(zip(self.param_names[a.skill], a.params, strict=True)),
+            return self._call(a.skill, a.target, a.support, a.params)
+
+        def node(n: Node) -> dict:
+            out = {
+                "id": n.id,
+                "parent": n.parent,
+                "action": action(n.action),
+                "depth": n.depth,
+                "cost": n.cost,
+                "score": n.score,
+                "heuristic": n.heuristic,
+                "priority": n.priority,
+                "goal": n.goal,
+                "expanded": n.expanded,
+                "literals": [float(p) for p in n.literals],
             }
+            if n.rejected or n.rejected_examples:
+                out["rejected"] = self._rejected_json(n)
+            return out
 
         return {
             "format": TREE_FORMAT,
@@ -97,23 +125,61 @@ class SearchTree:
             "literals": list(self.literal_texts),
             "param_names": {k: list(v) for k, v in self.param_names.items()},
             "plan": self.plan,
-            "nodes": [
-                {
-                    "id": n.id,
-                    "parent": n.parent,
-                    "action": action(n.action),
-                    "depth": n.depth,
-                    "cost": n.cost,
-                    "score": n.score,
-                    "heuristic": n.heuristic,
-                    "priority": n.priority,
-                    "goal": n.goal,
-                    "expanded": n.expanded,
-                    "literals": [float(p) for p in n.literals],
-                }
-                for n in self.nodes
-            ],
+            "nodes": [node(n) for n in self.nodes],
         }
+
+
+class _Malformed(ValueError):
+    """A part of a tree file that is not what :meth:`SearchTree.to_json` writes."""
+
+
+def _read_call(
+    raw: dict, index: dict[str, int], param_names: dict[str, tuple[str, ...]]
+) -> tuple[str, int, int, tuple[float, ...]]:
+    """A skill call (skill, object, support, params by name) back to indices and a tuple."""
+    skill = raw["skill"]
+    if skill not in param_names:
+        raise _Malformed(f"skill {skill!r} is not among param_names ({', '.join(param_names)})")
+    for key in ("object", "support"):
+        if raw[key] is not None and raw[key] not in index:
+            raise _Malformed(f"{key} {raw[key]!r} is not one of the tree's names")
+    if raw["object"] is None:
+        raise _Malformed("a skill call needs an object")
+    params = raw["params"]
+    if not isinstance(params, dict) or set(params) != set(param_names[skill]):
+        raise _Malformed(
+            f"{skill} needs params {', '.join(param_names[skill])}, got {params!r}"
+        )
+    values = tuple(float(params[k]) for k in param_names[skill])
+    if not all(np.isfinite(values)):
+        raise _Malformed(f"{skill} params must be finite numbers, got {params!r}")
+    support = index[raw["support"]] if raw["support"] is not None else -1
+    return skill, index[raw["object"]], support, values
+
+
+def _read_rejected(
+    raw: object, index: dict[str, int], param_names: dict[str, tuple[str, ...]]
+) -> tuple[dict[str, int], list[Rejection]]:
+    """A node's ``rejected`` entry (absent: nothing rejected), checked like the rest."""
+    if raw is None:
+        return {}, []
+    if not isinstance(raw, dict) or set(raw) != {"counts", "examples"}:
+        raise _Malformed("'rejected' must be an object with 'counts' and 'examples'")
+    counts = raw["counts"]
+    if not isinstance(counts, dict) or not all(
+        isinstance(k, str) and type(v) is int and v >= 0 for k, v in counts.items()
+    ):
+        raise _Malformed("rejected 'counts' must map reasons to whole numbers >= 0")
+    examples = raw["examples"]
+    if not isinstance(examples, list):
+        raise _Malformed("rejected 'examples' must be a list")
+    out = []
+    for e in examples:
+        if not isinstance(e, dict) or not isinstance(e.get("reason"), str):
+            raise _Malformed("each rejected example needs a 'reason' string")
+        skill, target, support, params = _read_call(e, index, param_names)
+        out.append(Rejection(skill, target, support, params, e["reason"]))
+    return dict(counts), out
 
 
 def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
@@ -129,9 +195,9 @@ def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
             a = raw["action"]
             act = None
             if a is not None:
-                support = index[a["support"]] if a["support"] is not None else -1
-                params = tuple(float(a["params"][k]) for k in param_names[a["skill"]])
-                act = Action(a["skill"], index[a["object"]], support, params)
+                skill, target, support, params = _read_call(a, index, param_names)
+                act = Action(skill, target, support, params)
+            counts, examples = _read_rejected(raw.get("rejected"), index, param_names)
             tree.nodes.append(
                 Node(
                     int(raw["id"]),
@@ -145,9 +211,13 @@ def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
                     float(raw["priority"]),
                     bool(raw["goal"]),
                     bool(raw["expanded"]),
+                    counts,
+                    examples,
                 )
             )
-    except (KeyError, TypeError, ValueError) as exc:
+    except _Malformed as exc:
+        raise NeurosymError(f"{path}: malformed search tree: {exc}.") from None
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise NeurosymError(
             f"{path}: malformed search tree ({type(exc).__name__}: {exc})."
         ) from None
@@ -171,11 +241,5 @@ def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
 
 
 def load_tree(path: str) -> SearchTree:
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as exc:
-        raise NeurosymError(f"{path}: cannot read the tree file ({exc.strerror}).") from None
-    except json.JSONDecodeError as exc:
-        raise NeurosymError(f"{path}: not JSON (line {exc.lineno}: {exc.msg}).") from None
-    return tree_from_json(data, path)
+    """Read a tree file (untrusted: size, encoding and nesting are checked before decoding)."""
+    return tree_from_json(read_json(path, "search tree"), path)

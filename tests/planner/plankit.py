@@ -226,6 +226,31 @@ PLAN_SCHEMA = {
 
 #: The search tree JSON (``SearchTree.to_json``): every node with parent, action,
 #: depth, cost, goal score and per-literal probabilities (DESIGN.md "Search tree").
+#: Proposals the geometry rejected at a node's expansion (only where there were some).
+_REJECTED = {
+    "type": "object",
+    "required": ["counts", "examples"],
+    "additionalProperties": False,
+    "properties": {
+        "counts": {"type": "object", "additionalProperties": _COUNT},
+        "examples": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["skill", "object", "support", "params", "reason"],
+                "additionalProperties": False,
+                "properties": {
+                    "skill": {"type": "string"},
+                    "object": {"type": "string"},
+                    "support": {"type": ["string", "null"]},
+                    "params": _PARAMS,
+                    "reason": {"type": "string"},
+                },
+            },
+        },
+    },
+}
+
 TREE_SCHEMA = {
     "type": "object",
     "required": ["format", "names", "literals", "param_names", "plan", "nodes"],
@@ -279,6 +304,7 @@ TREE_SCHEMA = {
                     "goal": {"type": "boolean"},
                     "expanded": {"type": "boolean"},
                     "literals": {"type": "array", "items": _PROBABILITY},
+                    "rejected": _REJECTED,
                 },
             },  # fmt: skip
         },

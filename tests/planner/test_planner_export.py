@@ -7,6 +7,7 @@ import json
 import re
 
 import pytest
+from dotkit import parse_dot
 from plankit import (
     IMPOSSIBLE,
     ONE_STEP,
@@ -262,53 +263,16 @@ def test_load_tree_missing_file(tmp_path):
 
 # -- DOT ----------------------------------------------------------------------------------
 
-_ID = r"n(\d+)"
-_ATTRS = r"\[((?:\s*\w+=(?:\"[^\"]*\"|[\w.]+)\s*,?)*)\]"
-NODE_LINE = re.compile(rf"^\s*{_ID}\s*{_ATTRS};$")
-EDGE_LINE = re.compile(rf"^\s*{_ID}\s*->\s*{_ID}\s*{_ATTRS};$")
-DEFAULT_LINE = re.compile(rf"^\s*(node|edge|graph)\s*{_ATTRS};$")
-
-
-def parse_dot(text: str) -> tuple[str, dict[int, dict[str, str]], list[tuple[int, int]]]:
-    """A strict reader for the DOT subset to_dot writes: graph name, nodes with attributes, edges.
-
-    Raises AssertionError on anything else, so a malformed line fails the test.
-    """
-    lines = text.rstrip("\n").split("\n")
-    head = re.match(r"^digraph\s+(\w+)\s*\{$", lines[0])
-    assert head, lines[0]
-    assert lines[-1] == "}"
-    nodes: dict[int, dict[str, str]] = {}
-    edges: list[tuple[int, int]] = []
-    for line in lines[1:-1]:
-        if m := NODE_LINE.match(line):
-            attrs = dict(re.findall(r"(\w+)=(\"[^\"]*\"|[\w.]+)", m.group(2)))
-            assert int(m.group(1)) not in nodes, f"node declared twice: {line}"
-            nodes[int(m.group(1))] = {k: v.strip('"') for k, v in attrs.items()}
-        elif m := EDGE_LINE.match(line):
-            edges.append((int(m.group(1)), int(m.group(2))))
-        else:
-            assert DEFAULT_LINE.match(line), f"not a DOT statement: {line!r}"
-    return head.group(1), nodes, edges
-
-
 def test_dot_is_a_digraph_with_one_line_per_node(three_step):
     _, result = three_step
     tree = result.tree
-    _, nodes, edges = parse_dot(to_dot(tree))
+    _, nodes, edges, _ = parse_dot(to_dot(tree))
     assert sorted(nodes) == [n.id for n in tree.nodes]
     assert sorted(edges) == sorted((n.parent, n.id) for n in tree.nodes[1:])
     for i in tree.plan:
         assert "bold" in nodes[i]["style"]
         assert nodes[i]["label"].startswith(f"#{i} ")
     assert nodes[tree.plan[-1]]["color"] == "darkgreen"
-
-
-def test_dot_reader_can_fail():
-    with pytest.raises(AssertionError):
-        parse_dot('digraph g {\n  n0 [label="a"]\n}\n')  # no semicolon
-    with pytest.raises(AssertionError):
-        parse_dot('graph g {\n  n0 [label="a"];\n}\n')
 
 
 # -- HTML ---------------------------------------------------------------------------------
