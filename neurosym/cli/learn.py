@@ -33,6 +33,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="stop before an epoch that would end after this many seconds",
     )
     t.add_argument("--model-json", default="{}", help="sizes, e.g. '{\"width\": 64}'")
+    t.add_argument(
+        "--val-fraction",
+        type=float,
+        default=0.0,
+        help="share of the training-object episodes also held back for validation",
+    )
+    t.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out from its last completed epoch (the same data and "
+        "settings; --threads and --time-limit may change)",
+    )
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(handler=run_train)
 
@@ -53,6 +65,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="which episodes to evaluate (default: held-out objects)",
     )
     e.add_argument("--out", help="also write the metrics as JSON here")
+    e.add_argument(
+        "--json",
+        action="store_true",
+        help='print only one JSON object: {"format": "neurosym.model-metrics/1"} and the '
+        "metrics --out writes, instead of the tables",
+    )
     e.set_defaults(handler=run_evaluate)
 
 
@@ -80,7 +98,11 @@ def run_train(args: argparse.Namespace) -> int:
         threads=args.threads,
         progress=not args.quiet,
         time_limit=args.time_limit,
+        val_fraction=args.val_fraction,
+        resume=args.resume,
     )
+    if not metrics:  # a rank other than 0 under torchrun: rank 0 reports
+        return 0
     print(
         f"{args.out}: best epoch {metrics['best_epoch']} of {metrics['epochs_run']}, "
         f"{metrics['seconds']:.0f} s; metrics in {args.out}/metrics.json"
@@ -118,11 +140,14 @@ def run_evaluate(args: argparse.Namespace) -> int:
     if not len(chosen):
         raise NeurosymError(f"{args.data}: no {args.split} episodes to evaluate.")
     metrics = evaluate_episodes(model, manifest, episodes, chosen)
+    if args.out:
+        write_text(args.out, json.dumps(metrics, indent=2) + "\n")
+    if args.json:
+        print(json.dumps({"format": "neurosym.model-metrics/1", **metrics}, indent=2))
+        return 0
     print(format_report(metrics))
     print()
     print(format_pair_classes(metrics))
     print()
     print(format_confusion(metrics))
-    if args.out:
-        write_text(args.out, json.dumps(metrics, indent=2) + "\n")
     return 0

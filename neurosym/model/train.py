@@ -29,12 +29,12 @@ decision, and rank 0 alone writes the run folder.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
 import math
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,6 +63,7 @@ from neurosym.model.data import (
 from neurosym.model.evaluate import evaluate_episodes, format_report
 from neurosym.model.factory import build_model, parameter_count
 from neurosym.model.heads import pair_mask
+from neurosym.model.resume import Progress, check_settings, load_state, restore, save_state
 
 #: Pose errors are measured in 5 cm units, so a 5 cm miss weighs like a confident wrong relation.
 POSE_UNIT = 0.05
@@ -356,6 +357,7 @@ def train(
     threads: int | None = None,
     progress: bool = True,
     time_limit: float | None = None,
+    resume: bool = False,
 ) -> dict:
     """Train a model on a transition dataset; write ``out_dir`` and return its metrics.
 
@@ -371,6 +373,9 @@ def train(
     faster, since PyTorch's CPU threads spin while they wait for each other.
     ``time_limit`` (seconds) ends training before an epoch that would run
     past it, so a training budget holds like every other budget.
+    ``resume`` continues the run in ``out_dir`` from the end of its last
+    completed epoch (``resume.safetensors``, :mod:`neurosym.model.resume`),
+    exactly as if it had not stopped; the settings must be the run's.
     Ranks other than 0 return an empty dict.
     """
     if epochs < 1:
@@ -379,6 +384,20 @@ def train(
     torch.set_num_threads(threads or max(1, (os.cpu_count() or 1) // info.local_world))
     torch.manual_seed(seed)
     run = Path(out_dir)
+    settings = {
+        "data": str(Path(data_dir).resolve()), "arch": arch, "epochs": epochs, "seed": seed,
+        "batch_size": batch_size, "lr": lr, "weight_decay": weight_decay, "patience": patience,
+        "val_fraction": val_fraction, "grad_clip": grad_clip, "horizon": horizon,
+        "model_overrides": model_overrides or {}, "world_size": info.world,
+    }
+    resumed = load_state(run) if resume else None
+    if resumed is not None:
+        check_settings(run, resumed.progress.settings, settings)
+        if resumed.progress.finished:
+            raise NeurosymError(
+                f"{run}: this run already finished ({resumed.progress.epochs_done} epochs, best "
+                f"epoch {resumed.progress.best_epoch}); there is nothing to resume."
+            )
     if device is None:
         device = f"cuda:{info.local_rank}" if torch.cuda.is_available() else "cpu"
     dev = torch.device(device)
@@ -431,12 +450,20 @@ def train(
         "relation_pos_weight": [round(float(w), 4) for w in rel_weight],
     }
 
-    history: list[dict] = []
-    best, best_epoch, waited, stopped_early = math.inf, -1, 0, False
+    generators = {"train_loader": train_loader.generator, "val_loader": val_loader.generator}
+    generators = {k: g for k, g in generators.items() if g is not None}
+    progress_state = Progress(settings)
+    if resumed is not None:
+        restore(resumed, model, optimiser, scheduler, generators)
+        progress_state = resumed.progress
+    history = progress_state.history
+    best, best_epoch, waited = progress_state.best, progress_state.best_epoch, progress_state.waited
+    stopped_early = False
     start, last_plot = time.perf_counter(), -math.inf
-    for epoch in range(epochs):
-        if time_limit is not None and history:
-            per_epoch = (time.perf_counter() - start) / len(history)
+    for epoch in range(progress_state.epochs_done, epochs):
+        done_here = epoch - progress_state.epochs_done
+        if time_limit is not None and done_here:
+            per_epoch = (time.perf_counter() - start) / done_here
             if time.perf_counter() - start + per_epoch > time_limit:
                 stopped_early = True  # the next epoch would overrun the wall-clock budget
                 break
@@ -475,6 +502,14 @@ def train(
             if progress:
                 tqdm.write(f"epoch {epoch + 1}: train {train_parts['loss']:.4f}  "
                            f"val {val_parts['loss']:.4f}" + ("  *" if improved else ""))
+        finished = waited >= patience or epoch + 1 == epochs
+        if info.main:
+            save_state(
+                run,
+                Progress(settings, epoch + 1, best, best_epoch, waited, history,
+                         progress_state.seconds + time.perf_counter() - start, finished),
+                model, optimiser, scheduler, generators,
+            )
         if waited >= patience:
             stopped_early = True
             break
@@ -491,7 +526,7 @@ def train(
             "best_val_loss": best,
             "epochs_run": len(history),
             "stopped_early": stopped_early,
-            "seconds": round(time.perf_counter() - start, 1),
+            "seconds": round(progress_state.seconds + time.perf_counter() - start, 1),
             "final": history[-1],
             "evaluation": evaluation,
         }
@@ -505,28 +540,14 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m neurosym.model.train DATA OUT`` — the entry point ``torchrun`` needs."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("data")
-    parser.add_argument("out")
-    parser.add_argument("--arch", choices=("erdt", "gnn"), default="erdt")
-    parser.add_argument("--epochs", type=int, default=30)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--batch-size", type=int, default=32)
-    parser.add_argument("--lr", type=float, default=1e-3)
-    parser.add_argument("--patience", type=int, default=5)
-    parser.add_argument("--val-fraction", type=float, default=0.0)
-    parser.add_argument("--model", default="{}", help='JSON sizes, e.g. \'{"width": 64}\'')
-    args = parser.parse_args(argv)
-    try:
-        overrides = json.loads(args.model)
-        train(args.data, args.arch, args.out, args.epochs, args.seed,
-              batch_size=args.batch_size, lr=args.lr, patience=args.patience,
-              val_fraction=args.val_fraction, model_overrides=overrides)
-    except json.JSONDecodeError as exc:
-        raise SystemExit(f"error: --model is not valid JSON ({exc})") from None
-    except NeurosymError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    """``python -m neurosym.model.train ...``, the entry point ``torchrun`` needs.
+
+    It takes exactly ``neurosym train``'s flags, so the documented command and
+    the multi-process one cannot drift apart.
+    """
+    from neurosym.cli import main as cli_main
+
+    raise SystemExit(cli_main(["train", *(sys.argv[1:] if argv is None else argv)]))
 
 
 if __name__ == "__main__":

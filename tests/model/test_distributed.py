@@ -20,8 +20,8 @@ def test_torchrun_two_processes_train_and_write_one_run(dataset_dir: Path, tmp_p
     env = dict(os.environ, PYTHONPATH=path)
     command = [
         sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2",
-        "-m", "neurosym.model.train", str(dataset_dir), str(tmp_path / "run"),
-        "--epochs", "2", "--batch-size", "4", "--model", json.dumps(sizes),
+        "-m", "neurosym.model.train", "--data", str(dataset_dir), "--out", str(tmp_path / "run"),
+        "--epochs", "2", "--batch-size", "4", "--model-json", json.dumps(sizes), "--quiet",
     ]
     done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
