@@ -160,8 +160,13 @@ def violations(module: str, path: Path) -> list[str]:
             "extend the row of the package it belongs to) so the layering stays drawn."
         ]
     out = []
+    third_party_seen = set()
     for target in sorted(imports_of(module, path)):
         top = target.split(".")[0]
+        if top != "neurosym":
+            if top in third_party_seen:
+                continue  # one message per library, not one per submodule
+            third_party_seen.add(top)
         if top == "neurosym":
             if not _allowed(module, target, row):
                 out.append(
