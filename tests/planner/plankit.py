@@ -21,14 +21,14 @@ with :func:`schema_errors`, a small validator of the JSON-Schema subset they use
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 import numpy as np
 
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.lang.goal import Goal, compile_goal
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.oracle import OracleSuccessor
+from neurosym.planner.geometric_successor import GeometricSuccessor
+from neurosym.planner.oracle import BoxModel
 from neurosym.planner.scoring import score_prediction
 from neurosym.planner.search import BestFirstSearch, SearchConfig, SearchResult
 from neurosym.planner.successor import Prediction
@@ -116,7 +116,7 @@ def solve(
 ) -> tuple[SearchResult, float]:
     """Run a planner; returns the result and the wall-clock seconds of ``run()``."""
     d = domain()
-    successor = successor or OracleSuccessor(d.relations)
+    successor = successor or oracle()
     search = planner(successor, scene, goal(text, scene), d, SearchConfig(**settings))
     start = time.perf_counter()
     result = search.run()
@@ -125,15 +125,15 @@ def solve(
 
 def replay(scene: Scene, plan) -> tuple[Prediction, list[bool]]:
     """Apply the plan's actions one by one with a fresh oracle: final state, step validity."""
-    oracle = OracleSuccessor(domain().relations)
-    pred = oracle.initial(scene)
+    successor = oracle()
+    pred = successor.initial(scene)
     valid = []
     for node in plan:
         a = node.action
         batch = ActionBatch(
             a.skill, np.array([a.target]), np.array([a.support]), np.array([a.params], float)
         )
-        pred = oracle.successors(pred, 0, batch)
+        pred = successor.successors(pred, 0, batch)
         valid.append(bool(pred.valid[0]))
     return pred, valid
 
@@ -148,7 +148,12 @@ def on_matrix(relations: np.ndarray) -> np.ndarray:
     return (relations[:, :, above] >= 0.5) & (relations[:, :, contact] >= 0.5)
 
 
-class SoftOracle(OracleSuccessor):
+def oracle() -> GeometricSuccessor:
+    """The geometric oracle on the default domain, as ``--model oracle`` builds it."""
+    return GeometricSuccessor(BoxModel(), domain())
+
+
+class SoftOracle(GeometricSuccessor):
     """The oracle with graded probabilities: a true relation 0.9, a false one 0.1.
 
     Goal scores then rank partial progress (a conjunction with one of two
@@ -156,28 +161,29 @@ class SoftOracle(OracleSuccessor):
     oracle cannot show.
     """
 
-    name = "soft-oracle"
+    def __init__(self) -> None:
+        super().__init__(BoxModel(), domain())
+        self.name = "soft-oracle"
 
-    def _predict(self, boxes: np.ndarray, valid: np.ndarray) -> Prediction:
-        pred = super()._predict(boxes, valid)
-        return replace(pred, relations=(0.1 + 0.8 * pred.relations).astype(np.float32))
+    def _relate(self, pred: Prediction) -> None:
+        super()._relate(pred)
+        pred.relations = (0.1 + 0.8 * pred.relations).astype(np.float32)
 
 
-class SlowOracle(OracleSuccessor):
+class SlowOracle(GeometricSuccessor):
     """The oracle at a fixed, known cost per state (a stand-in for a big model on a busy GPU).
 
     Budget tests with it do not depend on how fast the test machine happens to be.
     """
 
-    name = "slow-oracle"
-
-    def __init__(self, relations, seconds_per_state: float = 5e-4) -> None:
-        super().__init__(relations)
+    def __init__(self, seconds_per_state: float = 5e-4) -> None:
+        super().__init__(BoxModel(), domain())
+        self.name = "slow-oracle"
         self.seconds_per_state = seconds_per_state
 
-    def successors(self, parent, index, actions):
+    def successors(self, parent, index, actions, outcome=None):
         time.sleep(self.seconds_per_state * len(actions))
-        return super().successors(parent, index, actions)
+        return super().successors(parent, index, actions, outcome)
 
 
 # -- JSON schemas ---------------------------------------------------------------------
