@@ -68,7 +68,7 @@ class LoopConfig:
     ``motion`` false keeps remembered segments where they were last seen
     instead of moving them by the predicted motion (an ablation).
     ``time_limit`` bounds the whole episode; each planning call gets at most
-    ``search.time_limit`` of what is left.
+    ``search``'s time limit of what is left (its ``time_cap``).
     """
 
     max_steps: int = 6
@@ -330,9 +330,9 @@ def run_closed_loop(
                 movable=movability(planning, successor),
                 path=goal_path,
             )
-            search = replace(config.search, time_limit=min(config.search.time_limit, left))
+            cap = left if config.search.time_cap is None else min(config.search.time_cap, left)
+            search = replace(config.search, time_cap=cap)
             plan, tree = plan_once(successor, planning, goal, domain, config.planner, search)
-            planned, plan_found, pending = True, plan.found, list(plan.steps)
             if log is not None:
                 log.plan(k, plan, tree)
             verdict = "plan" if plan.found else "partial plan (goal not predicted)"
@@ -340,6 +340,12 @@ def run_closed_loop(
                 f"{verdict}: {len(plan.steps)} step(s), found in "
                 f"{plan.stats.get('seconds', 0.0):.2f} s"
             )
+            # A replan that runs out of budget must not throw away a plan that was found
+            # and is going well: the last step worked, so its remaining steps still apply.
+            if not plan.found and plan_found and pending and (not steps or steps[-1].outcome.ok):
+                say("  no new plan within the budget: keeping the previous plan's next steps")
+            else:
+                planned, plan_found, pending = True, plan.found, list(plan.steps)
         if not pending:
             if not replanned:
                 reason = "the plan's steps are done, and the goal does not hold"

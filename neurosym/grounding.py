@@ -27,6 +27,9 @@ from neurosym.lang.formula import And, Atom, Formula, Not, Or, Quantified
 from neurosym.lang.goal_compile import Goal, Literal
 from neurosym.lang.quantify import bindings, members
 
+#: A probability at or above this is believed true: a relation holds, a segment is movable.
+BELIEF = 0.5
+
 Array = Any  # numpy.ndarray or torch.Tensor
 
 
@@ -203,15 +206,25 @@ def goal_score(goal: Goal, literal_probs: Array) -> Array:
     return best
 
 
-def goal_holds(goal: Goal, literal_probs: Array, threshold: float = 0.5) -> Array:
-    """``(...,)`` bool: every literal of some disjunct is more likely than ``threshold``."""
-    holds = None
+def disjuncts_hold(goal: Goal, literal_probs: Array, threshold: float = BELIEF) -> Array:
+    """``(..., D)`` bool: every literal of disjunct d is at least ``threshold`` likely."""
+    columns = []
     for indices in goal.disjunct_indices:
-        ok = literal_probs[..., indices[0]] > threshold
+        ok = literal_probs[..., indices[0]] >= threshold
         for i in indices[1:]:
-            ok = ok & (literal_probs[..., i] > threshold)
-        holds = ok if holds is None else holds | ok
-    return holds
+            ok = ok & (literal_probs[..., i] >= threshold)
+        columns.append(ok)
+    return _stack(columns)
+
+
+def goal_holds(goal: Goal, literal_probs: Array, threshold: float = BELIEF) -> Array:
+    """``(...,)`` bool: the goal holds, i.e. some disjunct fully holds.
+
+    This is the one definition: the planners' goal test (at their threshold),
+    ``neurosym check`` and the simulator's verdict on full geometry (0/1
+    literal truths) all ask it.
+    """
+    return disjuncts_hold(goal, literal_probs, threshold).any(-1)
 
 
 def _maximum(a: Array, b: Array) -> Array:

@@ -1,4 +1,4 @@
-"""Geometric grounding of DESIGN.md's relations on axis-aligned boxes.
+"""Geometric grounding of the relations (docs/formats.md) on axis-aligned boxes.
 
 This is the single definition of what a relation *means*: simulator labels,
 the geometric oracle successor, ``neurosym check --grounding geometric`` and the
@@ -9,6 +9,7 @@ constant here, and each has a test at its edge.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,40 @@ RELATIONS: tuple[str, ...] = (
     "contact",
     "inside",
 )
+
+#: r(a, b) holds exactly when CONVERSE[r](b, a) does (contact is its own converse; inside has
+#: none): reports state each such fact once.
+CONVERSE = {
+    "left": "right",
+    "right": "left",
+    "front": "behind",
+    "behind": "front",
+    "above": "below",
+    "below": "above",
+    "contact": "contact",
+}
+
+
+def one_direction(facts: Iterable[tuple[str, str, str]]) -> list[tuple[str, str, str]]:
+    """``(relation, a, b)`` facts with each pair's converse dropped where both are listed.
+
+    Of ``left(a, b)`` and ``right(b, a)`` the one whose relation comes first in
+    :data:`CONVERSE` stays; of ``contact(a, b)`` and ``contact(b, a)`` the first listed.
+    """
+    listed = list(dict.fromkeys(facts))
+    present = set(listed)
+    rank = {r: k for k, r in enumerate(CONVERSE)}
+    kept, dropped = [], set()
+    for fact in listed:
+        r, a, b = fact
+        mirror = (CONVERSE.get(r, ""), b, a)
+        if fact in dropped:
+            continue
+        if mirror in present and mirror != fact and rank.get(mirror[0], 99) < rank.get(r, 99):
+            continue
+        kept.append(fact)
+        dropped.add(mirror)
+    return kept
 
 
 @dataclass(frozen=True)
@@ -155,24 +190,73 @@ def relation_tensor(
     return out & pair_ok[..., None]
 
 
-#: A placement target counts as resting on a segment whose top is this close below it.
-SUPPORT_SNAP = 0.03
+#: A release this far (metres) below a surface's top still lands on it: the one snap for
+#: naming a placement's support (the collector's labels, the planners and the oracle).
+SUPPORT_SNAP = 0.02
+#: Thickness assumed for a container's floor when an object is lowered into it.
+CONTAINER_FLOOR = 0.01
+
+
+def others_mask(lo: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """(B, S): the segments with a box other than each row's object ``o`` (B,)."""
+    mask = ~np.isnan(lo[..., 0])
+    mask[np.arange(len(o)), o] = False
+    return mask
+
+
+def settle_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    hosts: np.ndarray | None = None,
+    open_tops: np.ndarray | None = None,
+    topless: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per row: the bottom height of ``o`` released at (x, y) from ``z``, and what carries it.
+
+    This is the one rule for a placement's support.  ``lo``/``hi`` are
+    (B, S, 3), one state per row, ``o`` and the parameters (B,).  The object
+    comes to rest on the highest top under its footprint that is at most
+    :data:`SUPPORT_SNAP` above the release, or on the floor of a segment it
+    is lowered into.  The carrier is a segment index, or -1 for the floor.
+    ``hosts`` (S,) marks the segments an object may be lowered into (None:
+    every segment), ``open_tops`` the known containers, into which an object
+    released above the rim falls, and ``topless`` the parts with nothing to
+    rest on at their box top (frames).
+    """
+    rows = np.arange(len(o))
+    half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
+    centre = np.stack([x, y], axis=1)
+    f_lo, f_hi = (centre - half)[:, None], (centre + half)[:, None]
+    over = np.all(f_lo < hi[..., :2], -1) & np.all(lo[..., :2] < f_hi, -1) & others_mask(lo, o)
+    inside = np.all(f_lo >= lo[..., :2], -1) & np.all(f_hi <= hi[..., :2], -1)
+    if hosts is not None:
+        inside &= hosts[None]
+    zc = z[:, None]
+    lowered = (lo[..., 2] <= zc) & (zc < hi[..., 2] - SUPPORT_SNAP)
+    if open_tops is not None:
+        lowered |= open_tops[None] & (zc >= lo[..., 2])
+    into = inside & lowered
+    on_top = hi[..., 2] <= zc + SUPPORT_SNAP
+    if topless is not None:
+        on_top &= ~topless[None]
+    height = np.where(into, lo[..., 2] + CONTAINER_FLOOR, np.where(on_top, hi[..., 2], -np.inf))
+    height = np.where(over, height, -np.inf)
+    best = np.argmax(height, axis=1)
+    top = height[rows, best]
+    carried = top > 0.0
+    return np.where(carried, top, 0.0), np.where(carried, best, -1)
 
 
 def support_under(lo: np.ndarray, hi: np.ndarray, target: int, x: float, y: float, z: float) -> int:
-    """The segment a bottom-centre released at (x, y, z) would rest on or in; -1 for the floor.
+    """The segment ``target`` released with its bottom-centre at (x, y, z) rests on; -1: floor.
 
-    This is how an action's support is named when its parameters were not
-    aimed at one (uniform samples): the collector labels its data with it and
-    the sampling planners use it, so the model sees the same convention.
+    :func:`settle_batch` for one release: how an action's support is named
+    when its parameters were not aimed at one (the collector's labels).
     """
-    best, best_top = -1, -np.inf
-    for s in range(len(lo)):
-        if s == target or np.isnan(lo[s, 0]):
-            continue
-        if not (lo[s, 0] <= x <= hi[s, 0] and lo[s, 1] <= y <= hi[s, 1]):
-            continue
-        top = hi[s, 2] if hi[s, 2] <= z + SUPPORT_SNAP else lo[s, 2]
-        if top <= z + SUPPORT_SNAP and top > best_top:
-            best, best_top = s, top
-    return best
+    one = np.array([float(v) for v in (x, y, z)])
+    _, carrier = settle_batch(lo[None], hi[None], np.array([target]), *one[:, None])
+    return int(carrier[0])

@@ -706,3 +706,22 @@ def test_batched_boxes_hand_made_states():
     t2 = relation_tensor(Boxes(lo.reshape(3, 1, 3, 3), hi.reshape(3, 1, 3, 3)), relations=order)
     assert t2.shape == (3, 1, 3, 3, 3)
     np.testing.assert_array_equal(t2[:, 0], t[..., [RELATIONS.index(r) for r in order]])
+
+
+def test_one_direction_states_each_converse_pair_once() -> None:
+    from neurosym.relations import one_direction
+
+    facts = [
+        ("right", "b", "a"),
+        ("left", "a", "b"),
+        ("contact", "b", "a"),
+        ("contact", "a", "b"),
+        ("inside", "a", "b"),
+        ("right", "c", "a"),  # its converse left(a, c) is not listed: kept
+    ]
+    assert one_direction(facts) == [
+        ("left", "a", "b"),
+        ("contact", "b", "a"),
+        ("inside", "a", "b"),
+        ("right", "c", "a"),
+    ]

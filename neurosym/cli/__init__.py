@@ -8,6 +8,7 @@ with one readable paragraph (a traceback only with ``--debug``).
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import sys
 import time
@@ -31,7 +32,45 @@ COMMAND_MODULES = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` shows each option's default, unless it has none or its help already says it.
+
+    ``None`` and ``False`` (an unset path, a switch that is off) are not shown:
+    "(default: None)" tells a reader nothing.  Tuples print as a comma list, the
+    way such options are typed.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            not action.option_strings
+            or default is None
+            or default is False
+            or default is argparse.SUPPRESS
+            or "default" in text
+        ):
+            return text
+        shown = ",".join(map(str, default)) if isinstance(default, tuple) else str(default)
+        return f"{text} (default: {shown.replace('%', '%%')})".lstrip()
+
+    def _format_action(self, action: argparse.Action) -> str:
+        # argparse prints no help line for an option without help; give it one for its default.
+        if not action.help and self._get_help_string(action):
+            action = copy.copy(action)
+            action.help = self._get_help_string(action)
+        return super()._format_action(action)
+
+
+class Parser(argparse.ArgumentParser):
+    """Every neurosym parser and sub-parser shows its defaults (:class:`HelpFormatter`)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
+    parser = Parser(
         prog="neurosym",
         description="Neuro-symbolic task planning from segmented point clouds.",
     )

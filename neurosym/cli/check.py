@@ -22,9 +22,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scene", help="scene .npz file")
     p.add_argument("expect", help="goal-language file of literals expected to hold")
     p.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
-    p.add_argument("--grounding", choices=GROUNDINGS, default="geometric")
+    p.add_argument(
+        "--grounding",
+        choices=GROUNDINGS,
+        default="geometric",
+        help="geometric: the definitions on the points' boxes; model: the learned classifiers",
+    )
     p.add_argument("--model", help="model directory for --grounding model (default: shipped)")
-    p.add_argument("--json", action="store_true", help="print the rows as a JSON list")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print only one JSON object: {"format": "neurosym.check/1", "holds", "score", '
+        '"literals": [{"literal", "atom", "value" (the atom\'s), "expected" (false for a '
+        'not), "pass"}], "alternatives": [{"literals" (positions in literals), "holds", '
+        '"score", "chosen"}]}',
+    )
     p.set_defaults(handler=run_check)
 
     q = sub.add_parser("parse", help="print the ground literals a goal file compiles to")
@@ -34,6 +46,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.set_defaults(handler=run_parse)
 
 
+    q.add_argument(
+        "--json",
+        action="store_true",
+        help='print only one JSON object: {"format": "neurosym.parse/1", "goal" (the file), '
+        '"alternatives": [[{"literal", "predicate", "args" (segment names), "positive"}]], '
+        '"notes"}; notes also go to stderr',
+    )
 def _domain(path: str | None):
     return load_domain(path) if path else default_domain()
 
@@ -50,7 +69,7 @@ def run_check(args: argparse.Namespace) -> int:
     _print_notes(goal)
     result = check_goal(scene, goal, domain, args.grounding, args.model)
     if args.json:
-        print(json.dumps([r.as_json() for r in result.rows], indent=2))
+        print(json.dumps(result.as_json(), indent=2))
     else:
         print(format_table(result, probabilities=args.grounding == "model"))
     return 0 if result.holds else 1
@@ -64,8 +83,32 @@ def run_parse(args: argparse.Namespace) -> int:
     for k, disjunct in enumerate(goal.disjuncts):
         if len(goal.disjuncts) > 1:
             print(f"disjunct {k + 1}:")
+    if args.json:
+        print(json.dumps(parse_json(goal, scene, args.goal), indent=2))
+        return 0
         for lit in disjunct:
             args_text = ", ".join(f"{scene.names[i]}#{i}" for i in lit.args)
             sign = "" if lit.positive else "not "
             print(f"  {sign}{lit.predicate}({args_text})")
     return 0
+
+
+def parse_json(goal, scene, path: str) -> dict:
+    """``neurosym parse --json``'s object: the ground literals of each alternative."""
+    return {
+        "format": "neurosym.parse/1",
+        "goal": path,
+        "alternatives": [
+            [
+                {
+                    "literal": lit.text,
+                    "predicate": lit.predicate,
+                    "args": [scene.names[i] for i in lit.args],
+                    "positive": lit.positive,
+                }
+                for lit in disjunct
+            ]
+            for disjunct in goal.disjuncts
+        ],
+        "notes": [note.render() for note in goal.notes],
+    }

@@ -87,7 +87,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     dsub = d.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND", required=True)
     s = dsub.add_parser("stats", help="transitions, relation base rates, occlusion events")
     s.add_argument("folder")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true", help="print only the statistics as JSON")
     s.set_defaults(handler=run_stats)
 
 

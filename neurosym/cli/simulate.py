@@ -12,6 +12,7 @@ from neurosym.lang.domain import Domain, default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
 from neurosym.outputs import check_outputs
 from neurosym.plan import Plan, load_plan, plan_file
+from neurosym.relations import one_direction
 from neurosym.scene import Scene, load_scene, save_scene
 
 
@@ -29,6 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     ex.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
     ex.add_argument("--out", help="write the observation after the plan here")
     ex.set_defaults(handler=run_execute)
+
+
+def _fact(literal: str) -> tuple[str, str, str]:
+    """``rel(a, b)`` (the simulator's report form) as (rel, a, b); names have no ', ' or ')'."""
+    relation, _, rest = literal.partition("(")
+    a, _, b = rest.rstrip(")").partition(", ")
+    return relation, a, b
 
 
 def report_execution(
@@ -50,8 +58,11 @@ def report_execution(
             f"{len(plan.steps) - len(execution.results)} step(s) not run"
         )
     gained, lost = execution.changed()
-    print("relations now true: " + (", ".join(gained) or "none"))
-    print("relations now false: " + (", ".join(lost) or "none"))
+    for heading, literals in (("relations now true", gained), ("relations now false", lost)):
+        listed = one_direction(_fact(text) for text in literals)
+        print(f"{heading}:" + ("" if listed else " none"))
+        for r, a, b in listed:
+            print(f"  {r}({a}, {b})")
     if goal is None:
         return execution.completed, execution.scene
     holds, truth = goal_achieved(goal, domain, execution.after)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -25,6 +26,14 @@ from neurosym.memory import (
 )
 from neurosym.outputs import check_outputs
 from neurosym.plan import Plan, load_plan, plan_file, save_plan
+from neurosym.planner.budget import (
+    DEPTH_SLACK,
+    MIN_DEPTH,
+    MIN_NODES,
+    MIN_SECONDS,
+    NODES_PER_STEP,
+    SECONDS_PER_STEP,
+)
 from neurosym.planner.export import DOT_DEPTH, DOT_TOP, summary, to_dot, to_html
 from neurosym.planner.registry import PLANNERS
 from neurosym.planner.search import SearchConfig
@@ -55,7 +64,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("goal", help="goal-language file")
     p.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
     p.add_argument("--model", help="model directory, or 'oracle' (default: the shipped model)")
-    p.add_argument("--planner", choices=sorted(PLANNERS), default="best-first")
+    p.add_argument(
+        "--planner", choices=sorted(PLANNERS), default="best-first", help="search algorithm"
+    )
     p.add_argument("--out", help="write plan.json here")
     p.add_argument("--tree", help="write the search tree as JSON here")
     p.add_argument("--html", help="write the search tree as a self-contained HTML page here")
@@ -73,20 +84,33 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="DOT: best-scoring children drawn per node (0: the plan branch only)",
     )
     d = SearchConfig()
-    p.add_argument("--max-nodes", type=int, default=d.max_nodes, help="nodes to expand at most")
-    p.add_argument("--max-depth", type=int, default=d.max_depth, help="steps in a plan at most")
+    p.add_argument(
+        "--max-nodes",
+        type=int,
+        default=d.max_nodes,
+        help=f"nodes to expand at most (default: {NODES_PER_STEP} per step of depth, "
+        f"at least {MIN_NODES})",
+    )
+    p.add_argument(
+        "--max-depth",
+        type=int,
+        default=d.max_depth,
+        help="steps in a plan at most (default: the goal's literals that do not hold yet "
+        f"+ {DEPTH_SLACK}, at least {MIN_DEPTH})",
+    )
     p.add_argument(
         "--time-limit",
         type=float,
         default=d.time_limit,
         help="seconds for planning at most: encoding the scene and the search; start-up "
         "(imports, reading the files, loading the model) comes on top and is reported as "
-        "stats.startup_seconds",
+        f"stats.startup_seconds (default: {SECONDS_PER_STEP:g} s per step of depth, at least "
+        f"{MIN_SECONDS:g} s)",
     )
     p.add_argument("--samples", type=int, default=d.samples, help="parameter samples per choice")
     p.add_argument("--refine", type=int, default=d.refine, help="cross-entropy iterations")
     p.add_argument("--threshold", type=float, default=d.threshold, help="literal holds at p >=")
-    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--seed", type=int, default=d.seed, help="random seed of the sampling")
     p.add_argument(
         "--memory",
         help="object memory .npz (created if missing): objects out of view are planned with "
@@ -99,11 +123,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--execute", action="store_true", help="run the plan in the simulator")
     p.add_argument("--verbose", action="store_true", help="print planning statistics")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print only one JSON object: {"format": "neurosym.solve/1", "goal", "found", '
+        '"steps", "stats"} (the keys of plan.json), plus "executed": {"goal_achieved"} '
+        "with --execute, whose report then goes to stderr",
+    )
     p.set_defaults(handler=run_solve)
 
     t = sub.add_parser("tree", help="print a search tree's best branch and open nodes")
     t.add_argument("tree", help="tree JSON written by 'neurosym solve --tree'")
     t.add_argument("--top", type=int, default=5, help="unexpanded nodes to list")
+    t.add_argument(
+        "--json",
+        action="store_true",
+        help='print only one JSON object: {"format": "neurosym.tree-summary/1", "literals", '
+        '"plan" (the plan branch\'s nodes), "frontier" (the TOP best unexpanded nodes), '
+        '"unexpanded", "nodes", "expanded", "rejected" (counts by reason)}; nodes as in '
+        "the tree file",
+    )
     t.set_defaults(handler=run_tree)
 
 
@@ -196,7 +235,12 @@ def run_solve(args: argparse.Namespace) -> int:
             write_text(path, text())
     if args.out:
         save_plan(plan, args.out)
-    verdict = "plan found" if plan.found else "no plan found within the budget; best partial plan"
+    if args.json:
+        return solve_json(args, scene, goal, plan)
+    verdict = "plan found"
+    if not plan.found:
+        why = plan.stats.get("exhausted", {}).get("message", "the budget ran out")
+        verdict = f"no plan found: {why}; best partial plan"
     print(f"{verdict} for: {plan.goal}")
     print(format_plan(plan))
     s = plan.stats
@@ -207,17 +251,64 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.verbose:
         print(json.dumps(s, indent=2))
     if args.execute:
-        from neurosym.cli.simulate import report_execution
-
-        domain = load_domain(args.domain) if args.domain else default_domain()
-        if args.memory:  # the world has every segment, also those the memory never saw
-            scene = load_scene(args.scene)
-            goal = load_goal(args.goal, scene, domain)
-        holds, _ = report_execution(scene, plan, goal, domain)
+        holds = execute(args, scene, goal, plan)
         return 0 if plan.found and holds else 1
     return 0 if plan.found else 1
 
 
+def execute(args: argparse.Namespace, scene: Scene, goal: Goal, plan: Plan) -> bool:
+    """Run the plan in the simulator and report; whether the goal was achieved."""
+    from neurosym.cli.simulate import report_execution
+
+    domain = load_domain(args.domain) if args.domain else default_domain()
+    if args.memory:  # the world has every segment, also those the memory never saw
+        scene = load_scene(args.scene)
+        goal = load_goal(args.goal, scene, domain)
+    holds, _ = report_execution(scene, plan, goal, domain)
+    return holds
+
+
+def solve_json(args: argparse.Namespace, scene: Scene, goal: Goal, plan: Plan) -> int:
+    """``solve --json``: stdout gets the JSON object only (an execution report goes to stderr)."""
+    record = {"format": "neurosym.solve/1", **plan.as_json()}
+    status = 0 if plan.found else 1
+    if args.execute:
+        with contextlib.redirect_stdout(sys.stderr):
+            holds = execute(args, scene, goal, plan)
+        record["executed"] = {"goal_achieved": holds}
+        status = 0 if plan.found and holds else 1
+    print(json.dumps(record, indent=2))
+    return status
+
+
+def tree_json(tree: dict, top: int) -> dict:
+    """``tree --json``: what ``neurosym tree`` prints, from the tree file's own records."""
+    nodes = tree["nodes"]
+    on_plan = set(tree["plan"])
+    frontier = sorted(
+        (n for n in nodes if not n["expanded"] and n["id"] not in on_plan),
+        key=lambda n: (n["priority"], n["id"]),
+    )
+    rejected: dict[str, int] = {}
+    for n in nodes:
+        for reason, count in n.get("rejected", {}).get("counts", {}).items():
+            rejected[reason] = rejected.get(reason, 0) + count
+    return {
+        "format": "neurosym.tree-summary/1",
+        "literals": tree["literals"],
+        "plan": [nodes[i] for i in tree["plan"]],
+        "frontier": frontier[:top],
+        "unexpanded": len(frontier),
+        "nodes": len(nodes),
+        "expanded": sum(bool(n["expanded"]) for n in nodes),
+        "rejected": rejected,
+    }
+
+
 def run_tree(args: argparse.Namespace) -> int:
-    print(summary(tree_from_json(read_json(args.tree, "search tree"), args.tree), top=args.top))
+    tree = tree_from_json(read_json(args.tree, "search tree"), args.tree)
+    if args.json:
+        print(json.dumps(tree_json(tree.to_json(), args.top), indent=2))
+        return 0
+    print(summary(tree, top=args.top))
     return 0

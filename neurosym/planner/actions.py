@@ -39,6 +39,10 @@ class ActionBatch:
     def __len__(self) -> int:
         return int(len(self.target))
 
+    def take(self, rows: np.ndarray) -> ActionBatch:
+        """The actions at ``rows``, in that order."""
+        return ActionBatch(self.skill, self.target[rows], self.support[rows], self.params[rows])
+
     def action(self, i: int) -> Action:
         return Action(
             self.skill,

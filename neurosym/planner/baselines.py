@@ -16,12 +16,13 @@ import numpy as np
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
+from neurosym.planner.budget import Exhausted
 from neurosym.planner.choices import Choice
+from neurosym.planner.geometric_successor import GeometricSuccessor
 from neurosym.planner.scoring import score_prediction
 from neurosym.planner.search import Clock, Planner, SearchConfig, SearchResult
-from neurosym.planner.successor import Prediction, Successor
+from neurosym.planner.successor import Prediction
 from neurosym.planner.tree import Node
-from neurosym.relations import SUPPORT_SNAP, support_under
 from neurosym.scene import Scene
 
 
@@ -29,7 +30,12 @@ class _Baseline(Planner):
     """What the baselines share: tree bookkeeping, scoring and the result."""
 
     def __init__(
-        self, successor: Successor, scene: Scene, goal: Goal, domain: Domain, config: SearchConfig
+        self,
+        successor: GeometricSuccessor,
+        scene: Scene,
+        goal: Goal,
+        domain: Domain,
+        config: SearchConfig,
     ) -> None:
         super().__init__(successor, scene, goal, domain, config)
         self.evaluated = 0
@@ -62,42 +68,31 @@ class _Baseline(Planner):
         clock.record(len(batch), time.perf_counter() - start)
         return out
 
+    def _batch(self, pred: Prediction, rows: np.ndarray, skill: str, targets, params):
+        """Uniform parameters as actions, each placement landed on what it falls onto.
+
+        The samples choose the surface by their height and the spot on it by
+        (x, y); the support they land on is the one the geometry names
+        (:meth:`GeometricSuccessor.land`), the same rule best-first aims by.
+        """
+        batch = ActionBatch(skill, np.asarray(targets), np.full(len(targets), -1), params)
+        batch.support = self.successor.land(pred, np.asarray(rows), batch)
+        return batch
+
     def _result(self, end: Node, clock: Clock) -> SearchResult:
         path = self.tree.path(end.id)
         self.tree.plan = path
         for i in path[:-1]:
             self.tree.nodes[i].expanded = True
-        stats = {
-            "expanded": len(path) - 1,
-            "generated": self.evaluated,
-            "seconds": round(clock.elapsed(), 4),
-            **self.successor.stats.as_json(),
-        }
-        return SearchResult(end.goal, [self.tree.nodes[i] for i in path[1:]], self.tree, stats)
-
-
-def _supports(pred: Prediction, index: np.ndarray, skill, targets: np.ndarray, params: np.ndarray):
-    """Per sample, the segment a uniform placement lands on (-1 for skills without support).
-
-    A uniform height is almost never a release height (the skill reports a
-    drop of more than 5 cm as a fall), so each placement's height is set, in
-    ``params``, to the top of what it lands on: the samples choose the surface
-    by their height and the spot on it by (x, y).
-    """
-    if skill.support is None:
-        return np.full(len(targets), -1)
-    rows = np.broadcast_to(index, (len(targets),))
-    out = np.full(len(targets), -1)
-    for i, (r, t, p) in enumerate(zip(rows, targets, params, strict=True)):
-        lo, hi = pred.lo[r], pred.hi[r]
-        x, y, z = (float(v) for v in p[:3])
-        s = support_under(lo, hi, int(t), x, y, z)
-        out[i] = s
-        if s < 0:
-            p[2] = 0.0
-        else:  # its top, or its bottom when the placement is lowered into it
-            p[2] = hi[s, 2] if hi[s, 2] <= z + SUPPORT_SNAP else lo[s, 2] + SUPPORT_SNAP / 2
-    return out
+        stats = self._stats(clock, len(path) - 1, self.evaluated)
+        exhausted = None
+        if not end.goal:
+            reason = "time" if clock.affordable() <= 0 else "depth"
+            exhausted = Exhausted(reason, self.budget, clock.elapsed(), len(path) - 1)
+            stats["exhausted"] = exhausted.as_json()
+        return SearchResult(
+            end.goal, [self.tree.nodes[i] for i in path[1:]], self.tree, stats, exhausted
+        )
 
 
 def _unsupported(choices: list[Choice]) -> list[Choice]:
@@ -110,11 +105,11 @@ class GreedyCEM(_Baseline):
 
     def run(self) -> SearchResult:
         cfg = self.config
-        clock = Clock(cfg.time_limit)
-        pred = self.successor.initial(self.scene)
-        node = self._node(None, None, pred, 0, self._score(pred))
+        clock = Clock()
+        pred, scores = self._start(clock)
+        node = self._node(None, None, pred, 0, scores)
         n, n_elite = cfg.cem_samples, max(2, int(cfg.cem_samples * cfg.cem_elite))
-        while not node.goal and node.depth < cfg.max_depth and clock.affordable() > 0:
+        while not node.goal and node.depth < self.budget.depth and clock.affordable() > 0:
             pred, index = node.ref
             allowed = self.choices.allowed(
                 pred.relations[index], pred.movable[index], cfg.threshold
@@ -130,12 +125,7 @@ class GreedyCEM(_Baseline):
                     if clock.affordable() < n:  # a batch that would overrun the time limit
                         out_of_time = True
                         break
-                    batch = ActionBatch(
-                        choice.skill,
-                        targets,
-                        _supports(pred, np.asarray(index), skill, targets, params),
-                        params,
-                    )
+                    batch = self._batch(pred, np.full(n, index), choice.skill, targets, params)
                     child = self._step(pred, index, batch, clock)
                     scores = self._score(child)
                     ranked = np.where(child.valid, scores.score, -1.0)
@@ -161,9 +151,9 @@ class RandomShooting(_Baseline):
 
     def run(self) -> SearchResult:
         cfg = self.config
-        clock = Clock(cfg.time_limit)
-        root_pred = self.successor.initial(self.scene)
-        root = self._node(None, None, root_pred, 0, self._score(root_pred))
+        clock = Clock()
+        root_pred, root_scores = self._start(clock)
+        root = self._node(None, None, root_pred, 0, root_scores)
         if root.goal:
             return self._result(root, clock)
         candidates = _unsupported(self.choices.candidates(root_pred.movable[0]))
@@ -174,7 +164,7 @@ class RandomShooting(_Baseline):
         alive = np.ones(m, bool)
         history: list[tuple] = []  # per depth: (prediction, per-sequence action, scores)
         best_seq, best_key = None, None
-        for depth in range(cfg.max_depth):
+        for depth in range(self.budget.depth):
             if not candidates or clock.affordable() <= 0:
                 break
             allowed = np.stack(
@@ -207,12 +197,7 @@ class RandomShooting(_Baseline):
                         break
                     targets = np.array([candidates[picks[i]].target for i in part])
                     chunk = params[start : start + len(part)]
-                    batch = ActionBatch(
-                        skill_name,
-                        targets,
-                        _supports(pred, rows[part], skill, targets, chunk),
-                        chunk,
-                    )
+                    batch = self._batch(pred, rows[part], skill_name, targets, chunk)
                     children.append(self._step(pred, rows[part], batch, clock))
                     for k, i in enumerate(part):
                         actions[i] = batch.action(k)

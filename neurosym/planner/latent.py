@@ -1,14 +1,15 @@
-"""The learned successor: a trained eRDTransformer or eRD-GNN behind the planner's interface.
+"""The learned world model: a trained eRDTransformer or eRD-GNN as a plain model adapter.
 
 The scene is encoded once; every expansion then runs the skill's dynamics
-and the decoders on a batch of latents in one call.  Where the scene says
-which segments are movable (its ``kind`` key) that is taken as fact, and
-the model's movability head is used only where it does not.
+and the decoders on a batch of latents in one call.  Boxes, feasibility and
+the geometry discount are the planner's
+(:mod:`neurosym.planner.geometric_successor`), not the model's.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -18,9 +19,7 @@ from neurosym.lang.domain import Domain
 from neurosym.model.checkpoint import load_model
 from neurosym.model.inference import LatentState, encode_scene
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.box_relations import box_relations
-from neurosym.planner.placement import Hosts, place_batch, push_batch
-from neurosym.planner.successor import Prediction, SuccessorStats, Timer
+from neurosym.planner.successor import ModelStep
 from neurosym.resources import default_model_dir
 from neurosym.scene import Scene
 
@@ -37,137 +36,80 @@ def resolve_model_dir(model: str | os.PathLike | None) -> str:
     return str(path)
 
 
-#: Share of a relation's probability kept where the predicted boxes contradict it.
-GEOMETRY_DISCOUNT = 0.5
+@dataclass
+class LatentBatch:
+    """B latent states (B, S, H) of one encoded observation, which they share."""
 
-class LatentSuccessor:
-    name = "model"
+    context: LatentState
+    latents: torch.Tensor
+    known_movable: np.ndarray | None
 
-    def __init__(
-        self,
-        model,
-        domain: Domain,
-        check_geometry: bool = True,
-    ) -> None:
+    def select(self, rows: np.ndarray) -> LatentBatch:
+        return LatentBatch(self.context, self.latents[torch.as_tensor(rows)], self.known_movable)
+
+    @staticmethod
+    def concat(batches: list[LatentBatch]) -> LatentBatch:
+        latents = torch.cat([b.latents for b in batches])
+        return LatentBatch(batches[0].context, latents, batches[0].known_movable)
+
+
+class LearnedModel:
+    """A trained eRDTransformer or eRD-GNN as a plain world model (see the module docstring).
+
+    Where the scene says which segments are movable (its ``kind`` key) that
+    is taken as fact, and the model's movability head is used only where it
+    does not.  The encoded observation travels in the states it returns, so
+    one instance serves any number of scenes.
+    """
+
+    def __init__(self, model, name: str = "model") -> None:
         self.model = model
-        self.domain = domain
-        self.check_geometry = check_geometry
-        self.checked = np.array([r != "contact" for r in domain.relations])
-        self.stats = SuccessorStats()
-        self.state: LatentState | None = None
-        self.size: np.ndarray | None = None
-        self.observed_centre: np.ndarray | None = None
-        self.root_centre: np.ndarray | None = None
-        self.known_movable: np.ndarray | None = None
-        self.hosts: Hosts | None = None
+        self.name = name
 
     @classmethod
-    def load(
-        cls,
-        model: str | None,
-        domain: Domain,
-        check_geometry: bool = True,
-    ) -> LatentSuccessor:
+    def load(cls, model: str | os.PathLike | None, domain: Domain) -> LearnedModel:
         path = resolve_model_dir(model)
         net = load_model(path, expected_relations=domain.relations)
+        where = domain.path or f"domain {domain.name!r}"
         unknown = sorted(set(domain.skills) - set(net.config.skills))
         if unknown:
             raise NeurosymError(
-                f"{path}: the model has no dynamics for skill(s) {', '.join(unknown)} of domain "
-                f"{domain.name!r}; it knows {', '.join(sorted(net.config.skills))}."
+                f"{path}: the model has no dynamics for skill(s) {', '.join(unknown)} of {where}; "
+                f"it knows {', '.join(sorted(net.config.skills))}."
             )
-        instance = cls(net, domain, check_geometry)
-        instance.name = f"model:{net.config.arch}"
-        return instance
+        for name, skill in domain.skills.items():
+            trained = tuple(net.config.skills[name])
+            if skill.param_names != trained:
+                raise NeurosymError(
+                    f"{where}: skill {name} declares parameters ({' '.join(skill.param_names)}), "
+                    f"but the model in {path} was trained with ({' '.join(trained)}); the "
+                    "parameters must match in name and order."
+                )
+        return cls(net, f"model:{net.config.arch}")
 
-    def _predict(self, latents: torch.Tensor) -> Prediction:
-        s = self.state
-        rel = s.relation_probs(latents).numpy()
-        movable = s.movable_probs(latents).numpy()
-        if self.known_movable is not None:
-            movable = np.broadcast_to(self.known_movable, movable.shape).astype(np.float32)
-        # Anchored at the observation: the pose head's error on a part seen from one side
-        # (a cabinet's height, say) is up to 0.15 m, but it is nearly the same before and
-        # after a skill, so its predicted change is what moves the observed box.
-        # A segment without points keeps the head's absolute guess.
-        predicted = s.centres(latents).numpy().astype(np.float64)
-        anchored = self.observed_centre + (predicted - self.root_centre)
-        centre = np.where(np.isnan(self.observed_centre), predicted, anchored)
-        lo, hi = centre - self.size / 2.0, centre + self.size / 2.0
-        return Prediction(latents, rel, movable, lo, hi, np.ones(len(latents), bool))
+    def _read(self, batch: LatentBatch) -> ModelStep:
+        s = batch.context
+        movable = s.movable_probs(batch.latents).numpy()
+        if batch.known_movable is not None:
+            movable = np.broadcast_to(batch.known_movable, movable.shape).astype(np.float32)
+        return ModelStep(
+            batch,
+            s.relation_probs(batch.latents).numpy(),
+            movable,
+            s.centres(batch.latents).numpy(),
+        )
 
-    def initial(self, scene: Scene) -> Prediction:
-        with Timer(self.stats, "encode_seconds"):
-            self.state = encode_scene(self.model, scene)
-            boxes = scene.boxes()
-            self.size = (boxes.hi - boxes.lo)[None]
-            self.observed_centre = boxes.centre[None]
-            self.root_centre = self.state.centres(self.state.root).numpy().astype(np.float64)
-            movable = scene.movable()
-            self.known_movable = None if movable is None else movable.astype(np.float32)
-            root = self._predict(self.state.root)
-            guess = root.movable[0] >= 0.5 if movable is None else movable
-            self.hosts = Hosts.of(scene, self.domain, guess)
-            self._agree_with_boxes(root)
-            return root
+    def encode(self, scene: Scene) -> ModelStep:
+        state = encode_scene(self.model, scene)
+        known = scene.movable()
+        known = None if known is None else known.astype(np.float32)
+        return self._read(LatentBatch(state, state.root, known))
 
-    def successors(
-        self, parent: Prediction, index: int | np.ndarray, actions: ActionBatch
-    ) -> Prediction:
-        with Timer(self.stats, "step_seconds", len(actions)):
-            rows = torch.as_tensor(np.broadcast_to(np.asarray(index), (len(actions),)).copy())
-            latents = parent.states[rows]
-            nxt = self.state.successors(
-                actions.skill, latents, actions.target, actions.support, actions.params
-            )
-            pred = self._predict(nxt)
-            self._check_skill(parent, rows.numpy(), actions, pred)
-            self._agree_with_boxes(pred)
-            return pred
-
-    def _agree_with_boxes(self, pred: Prediction) -> None:
-        """Discount relations that the predicted boxes contradict.
-
-        A classifier that is right 95 % of the time per pair is wrong somewhere in
-        most multi-step plans, and a plan is only as good as its last state's
-        relations.  The boxes (observed, moved by the predicted pose change, and
-        exact for a placement) ground the same relations geometrically
-        (:mod:`neurosym.planner.box_relations`); where they disagree, the
-        relation keeps :data:`GEOMETRY_DISCOUNT` of its probability, so the goal
-        test (p >= 0.7) asks both to agree, and search still ranks by the model.
-        Contact is left to the model: a gap of a few millimetres between two
-        partially seen boxes says little.
-        """
-        if not self.check_geometry:
-            return
-        holds = box_relations(pred.lo, pred.hi, self.domain.relations)
-        keep = holds | ~self.checked[None, None, None, :]
-        pred.relations = np.where(keep, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
-
-    def _check_skill(
-        self, parent: Prediction, rows: np.ndarray, actions: ActionBatch, pred: Prediction
-    ) -> None:
-        """Rule out skills that cannot work and put the moved box where the skill puts it.
-
-        The model predicts what a skill does, not whether the robot can do it; a
-        placement into occupied space, behind an object on a shelf layer, in
-        mid-air or overhanging its support, or a push without room for the
-        pusher or off the support's edge fails in physics whatever the model
-        says, so the boxes' geometry rules it out first
-        (:mod:`neurosym.planner.placement`).  Other skills are left to the model.
-        """
-        if actions.skill not in ("pick_place", "push"):
-            return
-        o = np.asarray(actions.target, int)
-        lo, hi = parent.lo[rows], parent.hi[rows]
-        q = np.asarray(actions.params, float)
-        if actions.skill == "pick_place":
-            works, new_lo, new_hi = place_batch(lo, hi, o, q[:, 0], q[:, 1], q[:, 2], self.hosts)
-        else:
-            works, new_lo, new_hi = push_batch(lo, hi, o, q[:, 0], q[:, 1], self.hosts)
-        i = np.flatnonzero(works)
-        pred.valid &= works
-        pred.lo[i, o[i]], pred.hi[i, o[i]] = new_lo[i], new_hi[i]
+    def step(self, states: LatentBatch, actions: ActionBatch) -> ModelStep:
+        nxt = states.context.successors(
+            actions.skill, states.latents, actions.target, actions.support, actions.params
+        )
+        return self._read(LatentBatch(states.context, nxt, states.known_movable))
 
 
 def model_probabilities(
@@ -178,6 +120,5 @@ def model_probabilities(
     The model's own, as ``neurosym check --grounding model`` reports them: not
     discounted where the boxes disagree, which is the planner's business.
     """
-    successor = LatentSuccessor.load(model, domain, check_geometry=False)
-    pred = successor.initial(scene)
-    return pred.relations[0].astype(np.float64), pred.movable[0].astype(np.float64)
+    out = LearnedModel.load(model, domain).encode(scene)
+    return out.relations[0].astype(np.float64), out.movable[0].astype(np.float64)

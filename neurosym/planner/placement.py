@@ -22,12 +22,10 @@ import numpy as np
 
 from neurosym.lang.domain import Domain
 from neurosym.planner.containers import frames, known_containers, may_contain
+from neurosym.planner.surfaces import Surfaces
+from neurosym.relations import others_mask, settle_batch
 from neurosym.scene import Scene
 
-#: A placement this far below a surface's top still lands on it (metres).
-SNAP = 0.02
-#: Thickness assumed for a container's floor when an object is lowered into it.
-CONTAINER_FLOOR = 0.01
 #: Boxes may interpenetrate this much before a placement counts as a collision.
 COLLISION_SLACK = 0.002
 #: Horizontal gap (metres) kept between a placed object and other objects.  A partial view
@@ -84,54 +82,6 @@ class Hosts:
         )
 
 
-def _others(lo: np.ndarray, o: np.ndarray) -> np.ndarray:
-    """(B, S): the observed segments other than each row's object."""
-    mask = ~np.isnan(lo[..., 0])
-    mask[np.arange(len(o)), o] = False
-    return mask
-
-
-def settle_batch(
-    lo: np.ndarray,
-    hi: np.ndarray,
-    o: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    z: np.ndarray,
-    hosts: np.ndarray | None = None,
-    open_tops: np.ndarray | None = None,
-    topless: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per row: the bottom height of ``o`` dropped at (x, y) from ``z``, and its carrier.
-
-    The carrier is a segment index, or -1 for the floor.  ``hosts`` (S,) marks
-    the segments an object may be lowered into (None: every segment);
-    ``open_tops`` and ``topless`` as for :class:`Hosts`.
-    """
-    rows = np.arange(len(o))
-    half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
-    centre = np.stack([x, y], axis=1)
-    f_lo, f_hi = (centre - half)[:, None], (centre + half)[:, None]
-    over = np.all(f_lo < hi[..., :2], -1) & np.all(lo[..., :2] < f_hi, -1) & _others(lo, o)
-    inside = np.all(f_lo >= lo[..., :2], -1) & np.all(f_hi <= hi[..., :2], -1)
-    if hosts is not None:
-        inside &= hosts[None]
-    zc = z[:, None]
-    lowered = (lo[..., 2] <= zc) & (zc < hi[..., 2] - SNAP)
-    if open_tops is not None:
-        lowered |= open_tops[None] & (zc >= lo[..., 2])
-    into = inside & lowered
-    on_top = hi[..., 2] <= zc + SNAP
-    if topless is not None:
-        on_top &= ~topless[None]
-    height = np.where(into, lo[..., 2] + CONTAINER_FLOOR, np.where(on_top, hi[..., 2], -np.inf))
-    height = np.where(over, height, -np.inf)
-    best = np.argmax(height, axis=1)
-    top = height[rows, best]
-    carried = top > 0.0
-    return np.where(carried, top, 0.0), np.where(carried, best, -1)
-
-
 def collides_batch(
     lo: np.ndarray,
     hi: np.ndarray,
@@ -157,7 +107,7 @@ def collides_batch(
         within &= walls[None]
         side = np.where(walls, COLLISION_SLACK, -clearance)
     hit = np.all(overlap[..., :2] > side[None, :, None], -1) & (overlap[..., 2] > COLLISION_SLACK)
-    return np.any(hit & ~within & _others(lo, o), axis=1)
+    return np.any(hit & ~within & others_mask(lo, o), axis=1)
 
 
 def _moved(
@@ -171,41 +121,75 @@ def _moved(
     return lo, hi
 
 
-def placement_free_batch(
-    lo: np.ndarray,
-    hi: np.ndarray,
-    o: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    z: np.ndarray,
-    walls: np.ndarray | None,
-) -> np.ndarray:
-    """(B,) ``o`` fits with its bottom-centre at (x, y, z).
+#: Why the boxes rule a skill out, as :class:`Outcome` codes index it (0: it works).
+REASONS: tuple[str, ...] = (
+    "",
+    "occupied",  # the object's box would overlap another's
+    "corridor",  # the slide-in path under an overhead part is blocked
+    "drop",  # released too far above where it comes to rest
+    "overhang",  # its centre would not be over what carries it
+    "no_surface",  # no seen surface carries it there (a gap, a cut-out, a recess)
+    "pusher_room",  # no room for the pusher behind the object
+    "path_blocked",  # something is in the way of the push
+    "off_support",  # the push slides it off (or over the edge of) its support
+)
 
-    The spot must be free, and where something is right above it (a shelf
-    layer, a cabinet top) the skill slides the object in from the robot's side
-    at the target height: that corridor must be free too.
+
+@dataclass
+class Outcome:
+    """Per row of a batch: whether the skill works, why not, and the moved object's box.
+
+    ``reason`` (B,) indexes :data:`REASONS`; ``lo``/``hi`` (B, 3) are where
+    the object's box comes to rest (meaningful where ``works``).
+    """
+
+    reason: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @property
+    def works(self) -> np.ndarray:
+        return self.reason == 0
+
+    def take(self, rows: np.ndarray) -> Outcome:
+        """The rows ``rows`` of the batch, in that order."""
+        return Outcome(self.reason[rows], self.lo[rows], self.hi[rows])
+
+
+def _first_failure(*failures: tuple[str, np.ndarray]) -> np.ndarray:
+    """(B,) the code of the first failing check per row, 0 where none fails."""
+    reason = np.zeros(len(failures[0][1]), np.int8)
+    for name, failed in reversed(failures):
+        reason[failed] = REASONS.index(name)
+    return reason
+
+
+def corridor_blocked_batch(
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, walls: np.ndarray | None
+) -> np.ndarray:
+    """(B,) ``o``, already at its spot, cannot slide in under the part right above it.
+
+    Where something is right above the spot (a shelf layer, a cabinet top) the
+    skill slides the object in from the robot's side at the target height;
+    only objects block that corridor (furniture it passes was already cleared
+    by the spot test and its boxes, a shelf frame's say, enclose the corridor
+    without touching it).
     """
     rows = np.arange(len(o))
     size = hi[rows, o] - lo[rows, o]
-    lo, hi = _moved(lo, hi, o, np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, z], axis=1))
-    free = ~collides_batch(lo, hi, o, walls)
     lo_o, hi_o = lo[rows, o], hi[rows, o]
-    others = _others(lo, o)
+    others = others_mask(lo, o)
     footprint = np.all(lo[..., :2] < hi_o[:, None, :2], -1) & np.all(
         lo_o[:, None, :2] < hi[..., :2], -1
     )
     overhead = others & footprint & (lo[..., 2] >= hi_o[:, None, 2] - HEADROOM)
-    # The corridor: from in front of the overhead part to the spot, at the spot's height.
-    # Only objects block it (furniture it passes was already cleared by the spot test
-    # and its boxes, a shelf frame's say, enclose the corridor without touching it).
     start = np.where(overhead, lo[..., 1], np.inf).min(axis=1) - size[:, 1] - ENTRY_MARGIN
     c_lo = np.stack([lo_o[:, 0], np.minimum(start, lo_o[:, 1]), lo_o[:, 2]], axis=1)[:, None]
     c_hi = np.stack([hi_o[:, 0], hi_o[:, 1], hi_o[:, 2] - HEADROOM], axis=1)[:, None]
     objects = others if walls is None else others & ~walls[None]
     gap = np.minimum(c_hi, hi) - np.maximum(lo, c_lo)
     blocked = np.all(gap[..., :2] > -OBJECT_CLEARANCE, -1) & (gap[..., 2] > COLLISION_SLACK)
-    return free & ~(np.any(blocked & objects, axis=1) & overhead.any(axis=1))
+    return np.any(blocked & objects, axis=1) & overhead.any(axis=1)
 
 
 def balanced_batch(
@@ -218,6 +202,26 @@ def balanced_batch(
     return (carrier < 0) | over
 
 
+def _no_surface(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    carrier: np.ndarray,
+    bottom: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    surfaces: Surfaces | None,
+) -> np.ndarray:
+    """(B,) the object would rest on its carrier's box top where no surface was seen."""
+    if surfaces is None:
+        return np.zeros(len(o), bool)
+    rows = np.arange(len(o))
+    c = np.maximum(carrier, 0)
+    on_top = (carrier >= 0) & np.isclose(bottom, hi[rows, c, 2])
+    half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
+    return on_top & ~surfaces.support(lo, carrier, x, y, half)
+
+
 def place_batch(
     lo: np.ndarray,
     hi: np.ndarray,
@@ -226,24 +230,38 @@ def place_batch(
     y: np.ndarray,
     z: np.ndarray,
     hosts: Hosts,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per row, whether releasing ``o`` at (x, y, z) works, and where its box comes to rest.
+    surfaces: Surfaces | None = None,
+) -> Outcome:
+    """Per row, whether releasing ``o`` with its bottom-centre at (x, y, z) works, and where.
 
     The skill puts the object where it is told, so the box is exact whatever a
     model predicts about the rest of the scene.
     """
     rows = np.arange(len(o))
     bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops, hosts.topless)
-    works = (z - bottom <= DROP_LIMIT) & balanced_batch(lo, hi, carrier, x, y)
-    works &= placement_free_batch(lo, hi, o, x, y, np.maximum(z, bottom), hosts.walls)
     size = hi[rows, o] - lo[rows, o]
-    new_lo = np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, bottom], axis=1)
-    return works, new_lo, new_lo + size
+    new_lo = np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, np.maximum(z, bottom)], axis=1)
+    spot_lo, spot_hi = _moved(lo, hi, o, new_lo)
+    reason = _first_failure(
+        ("occupied", collides_batch(spot_lo, spot_hi, o, hosts.walls)),
+        ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls)),
+        ("drop", z - bottom > DROP_LIMIT),
+        ("overhang", ~balanced_batch(lo, hi, carrier, x, y)),
+        ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
+    )
+    new_lo[:, 2] = bottom
+    return Outcome(reason, new_lo, new_lo + size)
 
 
 def push_batch(
-    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, dx: np.ndarray, dy: np.ndarray, hosts: Hosts
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    hosts: Hosts,
+    surfaces: Surfaces | None = None,
+) -> Outcome:
     """Per row, whether sliding ``o`` by (dx, dy) works, and where its box ends."""
     rows = np.arange(len(o))
     d = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
@@ -251,14 +269,22 @@ def push_batch(
     still = length < 1e-6
     u = d / np.where(still, 1.0, length)[:, None]
     start_lo = lo[rows, o]
-    works = ~collides_batch(*_moved(lo, hi, o, start_lo - u * PUSHER_ROOM), o, hosts.walls, 0.0)
-    checks = max(1, int(np.ceil(length.max() / PUSH_STEP)))
+    no_room = collides_batch(*_moved(lo, hi, o, start_lo - u * PUSHER_ROOM), o, hosts.walls, 0.0)
+    blocked = np.zeros(len(o), bool)
+    checks = max(1, int(np.ceil(length.max() / PUSH_STEP))) if len(o) else 1
     for t in np.linspace(1.0 / checks, 1.0, checks):
-        works &= ~collides_batch(*_moved(lo, hi, o, start_lo + t * d), o, hosts.walls)
+        blocked |= collides_batch(*_moved(lo, hi, o, start_lo + t * d), o, hosts.walls)
     end_lo, end_hi = _moved(lo, hi, o, start_lo + d)
     x, y = ((end_lo[rows, o] + end_hi[rows, o]) / 2.0)[:, :2].T
     bottom, carrier = settle_batch(
         end_lo, end_hi, o, x, y, start_lo[:, 2], hosts.hosts, hosts.open_tops, hosts.topless
     )
-    works &= (start_lo[:, 2] - bottom <= DROP_LIMIT) & balanced_batch(lo, hi, carrier, x, y)
-    return works | still, end_lo[rows, o], end_hi[rows, o]
+    off = (start_lo[:, 2] - bottom > DROP_LIMIT) | ~balanced_batch(lo, hi, carrier, x, y)
+    reason = _first_failure(
+        ("pusher_room", no_room),
+        ("path_blocked", blocked),
+        ("off_support", off),
+        ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
+    )
+    reason[still] = 0
+    return Outcome(reason, end_lo[rows, o], end_hi[rows, o])

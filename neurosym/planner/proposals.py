@@ -37,6 +37,8 @@ def place_proposals(
     uniform_fraction: float,
     may_contain: bool = True,
     open_top: bool = False,
+    cells: np.ndarray | None = None,
+    cell: float = 0.0,
 ) -> np.ndarray:
     """(k, 3) bottom-centre targets (x, y, z) on the support's top or inside it.
 
@@ -48,18 +50,23 @@ def place_proposals(
     Most samples keep the object's footprint inside the support's; the
     ``uniform_fraction`` share spreads over the whole footprint, edges
     included, so that no reachable placement on the support is ruled out.
+    ``cells`` (N, 2), the centres of the support's seen surface cells of side
+    ``cell`` (:mod:`neurosym.planner.surfaces`), confine the aimed samples to where a
+    surface was seen: an L-shaped desk's missing corner or a cut-out gets
+    none of them.
     """
     n_wide = int(round(k * uniform_fraction))
     half = (hi[target, :2] - lo[target, :2]) / 2.0
     centre = (lo[support, :2] + hi[support, :2]) / 2.0
     s_lo, s_hi = lo[support, :2] + half + EDGE_MARGIN, hi[support, :2] - half - EDGE_MARGIN
     s_lo, s_hi = np.minimum(s_lo, centre), np.maximum(s_hi, centre)
-    xy = np.concatenate(
-        [
-            rng.uniform(s_lo, s_hi, size=(k - n_wide, 2)),
-            rng.uniform(lo[support, :2], hi[support, :2], size=(n_wide, 2)),
-        ]
-    )
+    aimed = rng.uniform(s_lo, s_hi, size=(k - n_wide, 2))
+    if cells is not None:
+        fits = cells[np.all((cells >= s_lo) & (cells <= s_hi), axis=1)]
+        if len(fits):
+            picks = fits[rng.integers(0, len(fits), size=len(aimed))]
+            aimed = np.clip(picks + rng.uniform(-cell / 2, cell / 2, size=aimed.shape), s_lo, s_hi)
+    xy = np.concatenate([aimed, rng.uniform(lo[support, :2], hi[support, :2], size=(n_wide, 2))])
     z = np.full(k, hi[support, 2])
     if open_top:
         z[:] = lo[support, 2] + CONTAINER_RELEASE

@@ -5,20 +5,23 @@ from __future__ import annotations
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain
 from neurosym.planner.baselines import GreedyCEM, RandomShooting
-from neurosym.planner.oracle import OracleSuccessor
+from neurosym.planner.geometric_successor import GeometricSuccessor
+from neurosym.planner.oracle import BoxModel
 from neurosym.planner.search import BestFirstSearch
-from neurosym.planner.successor import Successor
 
 PLANNERS = {"best-first": BestFirstSearch, "cem": GreedyCEM, "random": RandomShooting}
 
 
-def make_successor(model: str | None, domain: Domain) -> Successor:
-    """``oracle`` for the geometric oracle, else a model directory (None: the shipped one)."""
-    if model == "oracle":
-        return OracleSuccessor(domain.relations, domain)
-    from neurosym.planner.latent import LatentSuccessor
+def make_successor(model: str | None, domain: Domain) -> GeometricSuccessor:
+    """``oracle`` for the geometric oracle, else a model directory (None: the shipped one).
 
-    return LatentSuccessor.load(model, domain)
+    Either world model is wrapped once in the scene's geometry.
+    """
+    if model == "oracle":
+        return GeometricSuccessor(BoxModel(), domain)
+    from neurosym.planner.latent import LearnedModel
+
+    return GeometricSuccessor(LearnedModel.load(model, domain), domain)
 
 
 def planner_class(name: str):

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from neurosym.grounding import literal_probabilities
+from neurosym.grounding import goal_holds, literal_probabilities
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.successor import Prediction
@@ -51,12 +51,11 @@ def score_literals(goal: Goal, probs: np.ndarray, threshold: float) -> Scores:
     clipped = np.clip(probs, PROBABILITY_FLOOR, 1.0)
     logp = np.log(clipped)
     cost = np.minimum(-np.log2(clipped), LITERAL_COST_CAP)
-    sums, costs, reached = [], [], []
+    sums, costs = [], []
     for cols in goal.disjunct_indices:
         cols = list(cols)
         sums.append(logp[:, cols].sum(axis=1))
         costs.append(cost[:, cols].sum(axis=1))
-        reached.append(np.all(probs[:, cols] >= threshold, axis=1))
     best = np.max(np.stack(sums, axis=1), axis=1)
     h = np.min(np.stack(costs, axis=1), axis=1)
-    return Scores(probs, np.exp(best), h, np.any(np.stack(reached, axis=1), axis=1))
+    return Scores(probs, np.exp(best), h, np.asarray(goal_holds(goal, probs, threshold)))

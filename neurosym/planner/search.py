@@ -14,32 +14,42 @@ from __future__ import annotations
 import heapq
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from neurosym.errors import NeurosymError
+from neurosym.grounding import BELIEF
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
+from neurosym.planner.budget import Budget, Exhausted, resolve_budget, unmet_literals
 from neurosym.planner.choices import Choice, ChoiceGenerator
-from neurosym.planner.containers import known_containers, may_contain
-from neurosym.planner.placement import Hosts, place_batch, push_batch
-from neurosym.planner.proposals import place_proposals, push_proposals, refit
-from neurosym.planner.scoring import score_prediction
-from neurosym.planner.successor import Prediction, Successor
-from neurosym.planner.tree import Node, SearchTree
+from neurosym.planner.geometric_successor import GeometricSuccessor
+from neurosym.planner.geometry import Aim
+from neurosym.planner.placement import REASONS, Outcome
+from neurosym.planner.proposals import refit
+from neurosym.planner.scoring import Scores, score_prediction
+from neurosym.planner.successor import Prediction
+from neurosym.planner.tree import Node, Rejection, SearchTree
 from neurosym.scene import Scene
 
 #: Proposals drawn per parameter vector kept (see ``BestFirstSearch._params``).
 OVERSAMPLE = 4
+#: Rejected proposals kept as examples per expansion, for the tree (one per reason first).
+REJECTION_EXAMPLES = 4
 
 
 @dataclass(frozen=True)
 class SearchConfig:
-    max_nodes: int = 200
-    max_depth: int = 4
-    time_limit: float = 10.0
+    """Search settings.  ``max_depth``, ``max_nodes`` and ``time_limit`` left at None
+    follow the goal (:mod:`neurosym.planner.budget`); ``time_cap`` bounds the time
+    limit whatever it is (the closed loop's time left)."""
+
+    max_nodes: int | None = None
+    max_depth: int | None = None
+    time_limit: float | None = None
+    time_cap: float | None = None
     samples: int = 16
     seed: int = 0
     heuristic_weight: float = 1.0
@@ -57,13 +67,16 @@ class SearchConfig:
     def __post_init__(self) -> None:
         """Settings come from the command line: reject what no search can run with."""
         for name in ("max_nodes", "max_depth", "refine"):
-            _check_int(self, name, 0)
+            if name == "refine" or getattr(self, name) is not None:
+                _check_int(self, name, 0)
         for name in ("samples", "chunk", "cem_samples", "cem_iterations", "shooting_sequences"):
             _check_int(self, name, 1)
-        if not self.time_limit >= 0:  # also rejects NaN
-            raise NeurosymError(
-                f"search setting time_limit must be >= 0 seconds, got {self.time_limit!r}."
-            )
+        for name in ("time_limit", "time_cap"):
+            value = getattr(self, name)
+            if value is not None and not value >= 0:  # also rejects NaN
+                raise NeurosymError(
+                    f"search setting {name} must be >= 0 seconds, got {value!r}."
+                )
         if not 0 < self.threshold <= 1:
             raise NeurosymError(
                 f"search setting threshold must be in (0, 1], got {self.threshold!r}."
@@ -83,16 +96,24 @@ def _check_int(config: SearchConfig, name: str, low: int) -> None:
 
 @dataclass
 class SearchResult:
+    """The plan (or the best partial plan), the tree, statistics and, when no plan was
+    found, which budget ran out (:class:`neurosym.planner.budget.Exhausted`)."""
+
     found: bool
     plan: list[Node]
     tree: SearchTree
     stats: dict
+    exhausted: Exhausted | None = None
 
 
 class Clock:
-    """The wall-clock budget, with an estimate of what one successor state costs."""
+    """The wall-clock budget, with an estimate of what one successor state costs.
 
-    def __init__(self, limit: float) -> None:
+    It starts before the scene is encoded, so the limit covers all of a
+    search's work; the limit itself may be set once the goal's budget is known.
+    """
+
+    def __init__(self, limit: float = float("inf")) -> None:
         self.start = time.perf_counter()
         self.limit = limit
         self.per_state = 0.0
@@ -116,10 +137,10 @@ class Clock:
         )
 
 
-def goal_references(goal: Goal, target: int) -> list[int]:
+def goal_references(goal: Goal, target: int) -> tuple[int, ...]:
     """Segments named together with ``target`` in a goal literal (push aims at them)."""
     refs = {a for lit in goal.literals if target in lit.args for a in lit.args if a != target}
-    return sorted(refs)
+    return tuple(sorted(refs))
 
 
 class Planner(ABC):
@@ -132,7 +153,7 @@ class Planner(ABC):
 
     def __init__(
         self,
-        successor: Successor,
+        successor: GeometricSuccessor,
         scene: Scene,
         goal: Goal,
         domain: Domain,
@@ -142,11 +163,37 @@ class Planner(ABC):
         self.config = config
         self.rng = np.random.default_rng(config.seed)
         self.choices = ChoiceGenerator(scene, domain, goal)
+        self.budget = Budget(0, 0, 0.0)
         self.tree = SearchTree(
             scene.names,
             tuple(lit.text for lit in goal.literals),
             {name: skill.param_names for name, skill in domain.skills.items()},
         )
+
+    def _start(self, clock: Clock) -> tuple[Prediction, Scores]:
+        """Encode the scene, score it and set the budget (and the clock's limit) from it."""
+        root = self.successor.initial(self.scene)
+        scores = score_prediction(self.goal, self.domain, root, self.config.threshold)
+        cfg = self.config
+        unmet = unmet_literals(self.goal, scores.literals[0], cfg.threshold)
+        self.budget = resolve_budget(cfg.max_depth, cfg.max_nodes, cfg.time_limit, unmet)
+        if cfg.time_cap is not None and cfg.time_cap < self.budget.seconds:
+            self.budget = replace(self.budget, seconds=float(cfg.time_cap))
+        clock.limit = self.budget.seconds
+        return root, scores
+
+    def _stats(self, clock: Clock, expanded: int, generated: int) -> dict:
+        stats = {
+            "expanded": expanded,
+            "generated": generated,
+            "seconds": round(clock.elapsed(), 4),
+            "budget": self.budget.as_json(),
+            **self.successor.stats.as_json(),
+        }
+        stats["search_seconds"] = round(
+            max(0.0, stats["seconds"] - stats["encoder_seconds"] - stats["successor_seconds"]), 4
+        )
+        return stats
 
     @abstractmethod
     def run(self) -> SearchResult:
@@ -160,7 +207,7 @@ class BestFirstSearch(Planner):
 
     def __init__(
         self,
-        successor: Successor,
+        successor: GeometricSuccessor,
         scene: Scene,
         goal: Goal,
         domain: Domain,
@@ -169,15 +216,12 @@ class BestFirstSearch(Planner):
         super().__init__(successor, scene, goal, domain, config)
         self.seen: set[bytes] = set()
         self.scene_movable = np.zeros(scene.num_segments)
-        self.may_contain = may_contain(scene, domain)
-        self.open_tops = known_containers(scene, domain)
-        self.hosts: Hosts | None = None
         self.generated = 0
         self.expanded = 0
 
     def _key(self, pred: Prediction, i: int) -> bytes:
         """States with the same relations are the same to the goal: keep the best one."""
-        return np.packbits(pred.relations[i] >= 0.5).tobytes()
+        return np.packbits(pred.relations[i] >= BELIEF).tobytes()
 
     def _focus(self, pred: Prediction, index: int) -> set[int] | None:
         """The goal's objects and, transitively, what rests on or against them."""
@@ -189,8 +233,8 @@ class BestFirstSearch(Planner):
         chosen = {a for lit in self.goal.literals for a in lit.args}
         if contact is None:
             return chosen
-        touching = pred.relations[index][:, :, contact] >= 0.5
-        movable = pred.movable[index] >= 0.5
+        touching = pred.relations[index][:, :, contact] >= BELIEF
+        movable = pred.movable[index] >= BELIEF
         frontier = set(chosen)
         for _ in range(2):
             frontier = {
@@ -207,14 +251,13 @@ class BestFirstSearch(Planner):
                 continue
             target = lit.args[0]
             unmet = scores.literals[:, col] < self.config.threshold
-            if not unmet.any() or self.scene_movable[target] < 0.5:
+            if not unmet.any() or self.scene_movable[target] < BELIEF:
                 continue
             ready = self.choices.ready(target, pred.relations, pred.movable)
             extra += unmet & (ready < self.config.threshold)
         return extra
 
     def _add(self, parent: Node | None, action, pred: Prediction, i: int, scores, h: float) -> Node:
-        j = i
         depth = 0 if parent is None else parent.depth + 1
         cost = 0.0 if parent is None else parent.cost + self.config.step_cost
         node = Node(
@@ -223,81 +266,89 @@ class BestFirstSearch(Planner):
             action=action,
             depth=depth,
             cost=cost,
-            score=float(scores.score[j]),
-            literals=scores.literals[j].astype(np.float64),
+            score=float(scores.score[i]),
+            literals=scores.literals[i].astype(np.float64),
             heuristic=h,
             priority=cost + self.config.heuristic_weight * h,
-            goal=bool(scores.reached[j]),
+            goal=bool(scores.reached[i]),
             ref=(pred, i),
         )
         self.tree.nodes.append(node)
         return node
 
-    def _params(self, choices: list[Choice], pred: Prediction, index: int, k: int) -> np.ndarray:
+    def _params(
+        self, node: Node, choices: list[Choice], pred: Prediction, index: int, k: int
+    ) -> tuple[np.ndarray, Outcome | None]:
         """(len(choices) * k, D) parameters, k per choice in order, workable ones first.
 
         All choices share one skill.  Proposals are drawn :data:`OVERSAMPLE`
-        times over and judged by the cheap box checks
-        (:mod:`neurosym.planner.placement`), in one batch for the expansion,
+        times over and judged by the geometry in one batch for the expansion,
         before any goes to the successor, so that a cluttered support still
-        gets k workable placements instead of k mostly blocked ones.
+        gets k workable placements instead of k mostly blocked ones.  The
+        verdicts on the kept ones travel on to the successor, and the
+        rejections are recorded on the node.
         """
-        skill = self.domain.skills[choices[0].skill]
-        places = choices[0].support >= 0
-        if not places and skill.param_names[:2] != ("dx", "dy"):
-            low, high = skill.bounds
-            return self.rng.uniform(low, high, size=(len(choices) * k, len(low)))
-        lo, hi = pred.lo[index], pred.hi[index]
-        frac, n = self.config.uniform_fraction, k * OVERSAMPLE
-        drawn = []
-        for c in choices:
-            if places:
-                drawn.append(
-                    place_proposals(
-                        skill,
-                        lo,
-                        hi,
-                        c.target,
-                        c.support,
-                        n,
-                        self.rng,
-                        frac,
-                        may_contain=bool(self.may_contain[c.support]),
-                        open_top=bool(self.open_tops[c.support]),
-                    )
-                )
-            else:
-                refs = goal_references(self.goal, c.target)
-                drawn.append(push_proposals(skill, lo, hi, c.target, refs, n, self.rng, frac))
+        skill = choices[0].skill
+        n = k * OVERSAMPLE
+        drawn = [
+            self.successor.propose(
+                pred,
+                index,
+                skill,
+                c.target,
+                Aim(c.support, goal_references(self.goal, c.target)),
+                n,
+                self.rng,
+                self.config.uniform_fraction,
+            )
+            for c in choices
+        ]
         params = np.concatenate(drawn)
         targets = np.repeat([c.target for c in choices], n)
-        works = self._workable(places, targets, lo, hi, params).reshape(len(choices), n)
-        keep = np.argsort(~works, axis=1, kind="stable")[:, :k]
-        picked = params.reshape(len(choices), n, -1)[np.arange(len(choices))[:, None], keep]
-        return picked.reshape(len(choices) * k, -1)
+        supports = np.repeat([c.support for c in choices], n)
+        batch = ActionBatch(skill, targets, supports, params)
+        outcome = self.successor.judge(pred, np.full(len(batch), index), batch)
+        if outcome is None:
+            keep = np.tile(np.arange(k), (len(choices), 1))
+        else:
+            self._record_rejections(node, batch, outcome)
+            works = outcome.works.reshape(len(choices), n)
+            keep = np.argsort(~works, axis=1, kind="stable")[:, :k]
+        picked = (np.arange(len(choices))[:, None] * n + keep).reshape(-1)
+        return params[picked], None if outcome is None else outcome.take(picked)
 
-    def _workable(
-        self, places: bool, targets: np.ndarray, lo: np.ndarray, hi: np.ndarray, params: np.ndarray
-    ) -> np.ndarray:
-        """(n,) which of the parameter vectors (placements, or pushes) the box checks accept."""
-        n = len(params)
-        los, his = np.broadcast_to(lo, (n, *lo.shape)), np.broadcast_to(hi, (n, *hi.shape))
-        if places:
-            x, y, z = params[:, 0], params[:, 1], params[:, 2]
-            return place_batch(los, his, targets, x, y, z, self.hosts)[0]
-        return push_batch(los, his, targets, params[:, 0], params[:, 1], self.hosts)[0]
+    def _record_rejections(self, node: Node, batch: ActionBatch, outcome: Outcome) -> None:
+        """Counts per reason over every proposal drawn, and a few examples (one per reason)."""
+        codes = outcome.reason
+        for code in np.unique(codes[codes > 0]):
+            reason = REASONS[int(code)]
+            node.rejected[reason] = node.rejected.get(reason, 0) + int(np.sum(codes == code))
+            if len(node.rejected_examples) < REJECTION_EXAMPLES and not any(
+                r.reason == reason for r in node.rejected_examples
+            ):
+                j = int(np.flatnonzero(codes == code)[0])
+                a = batch.action(j)
+                node.rejected_examples.append(
+                    Rejection(a.skill, a.target, a.support, a.params, reason)
+                )
 
     def _evaluate(
-        self, pred: Prediction, index: int, batch: ActionBatch, clock: Clock
-    ) -> tuple[Prediction, object] | None:
+        self,
+        pred: Prediction,
+        index: int,
+        batch: ActionBatch,
+        outcome: Outcome | None,
+        clock: Clock,
+    ) -> tuple[Prediction, Scores] | None:
         """Run the successor on as much of ``batch`` as the clock allows."""
         n = min(len(batch), clock.affordable())
         if n <= 0:
             return None
         if n < len(batch):
-            batch = ActionBatch(batch.skill, batch.target[:n], batch.support[:n], batch.params[:n])
+            batch = batch.take(np.arange(n))
+            outcome = None if outcome is None else outcome.take(np.arange(n))
         start = time.perf_counter()
-        child = self.successor.successors(pred, index, batch)
+        child = self.successor.successors(pred, index, batch, outcome)
         clock.record(len(batch), time.perf_counter() - start)
         return child, score_prediction(self.goal, self.domain, child, self.config.threshold)
 
@@ -315,25 +366,24 @@ class BestFirstSearch(Planner):
         by_skill: dict[str, list[Choice]] = {}
         for choice in allowed:
             by_skill.setdefault(choice.skill, []).append(choice)
-        generated = []  # (score, order, action, prediction, position, heuristic)
+        generated = []  # (score, order, action batch, prediction, position, scores, heuristic)
         for skill_name, choices in by_skill.items():
+            params, outcome = self._params(node, choices, pred, index, k)
             batch = ActionBatch(
                 skill_name,
                 np.repeat([c.target for c in choices], k),
                 np.repeat([c.support for c in choices], k),
-                self._params(choices, pred, index, k),
+                params,
             )
             for _ in range(self.config.refine):
                 batch = self._refine(batch, choices, pred, index, clock)
+                outcome = None
             out_of_time = False
             for start in range(0, len(batch), self.config.chunk):
-                part = ActionBatch(
-                    skill_name,
-                    batch.target[start : start + self.config.chunk],
-                    batch.support[start : start + self.config.chunk],
-                    batch.params[start : start + self.config.chunk],
-                )
-                result = self._evaluate(pred, index, part, clock)
+                rows = np.arange(start, min(start + self.config.chunk, len(batch)))
+                part = batch.take(rows)
+                part_outcome = None if outcome is None else outcome.take(rows)
+                result = self._evaluate(pred, index, part, part_outcome, clock)
                 if result is None:
                     out_of_time = True
                     break
@@ -359,7 +409,7 @@ class BestFirstSearch(Planner):
         self, batch: ActionBatch, choices: list[Choice], pred: Prediction, index: int, clock: Clock
     ) -> ActionBatch:
         """One cross-entropy iteration per choice: resample around the best quarter."""
-        result = self._evaluate(pred, index, batch, clock)
+        result = self._evaluate(pred, index, batch, None, clock)
         if result is None or len(result[0]) < len(batch):
             return batch
         _, scores = result
@@ -374,23 +424,28 @@ class BestFirstSearch(Planner):
         return ActionBatch(batch.skill, batch.target, batch.support, params)
 
     def run(self) -> SearchResult:
-        cfg = self.config
-        clock = Clock(cfg.time_limit)
-        root_pred = self.successor.initial(self.scene)
+        clock = Clock()
+        root_pred, root_scores = self._start(clock)
+        budget = self.budget
         self.scene_movable = root_pred.movable[0]
-        self.hosts = Hosts.of(self.scene, self.domain, self.scene_movable >= 0.5)
-        root_scores = score_prediction(self.goal, self.domain, root_pred, cfg.threshold)
         h = root_scores.heuristic + self._blocked(root_pred, root_scores)
         root = self._add(None, None, root_pred, 0, root_scores, float(h[0]))
         self.seen.add(self._key(root_pred, 0))
         frontier: list[tuple[float, int]] = [(root.priority, root.id)]
         found: Node | None = root if root.goal else None
-        while found is None and frontier and self.expanded < cfg.max_nodes:
+        at_limit = 0
+        stop = "exhausted"
+        while found is None and frontier:
+            if self.expanded >= budget.nodes:
+                stop = "nodes"
+                break
             if clock.affordable() <= 0:
+                stop = "time"
                 break
             _, node_id = heapq.heappop(frontier)
             node = self.tree.nodes[node_id]
-            if node.depth >= cfg.max_depth:
+            if node.depth >= budget.depth:
+                at_limit += 1
                 continue
             children = self.expand(node, clock)
             goals = [c for c in children if c.goal]
@@ -399,18 +454,18 @@ class BestFirstSearch(Planner):
                 break
             for c in children:
                 heapq.heappush(frontier, (c.priority, c.id))
+        if found is None and stop == "exhausted" and at_limit:
+            stop = "depth"
+        if found is None and stop == "exhausted" and clock.affordable() <= 0:
+            stop = "time"  # the last expansion was cut short by the clock
         end = found or max(self.tree.nodes, key=lambda n: (n.score, -n.depth, -n.id))
         path = self.tree.path(end.id)
         self.tree.plan = path
-        stats = {
-            "expanded": self.expanded,
-            "generated": self.generated,
-            "seconds": round(clock.elapsed(), 4),
-            **self.successor.stats.as_json(),
-        }
-        stats["search_seconds"] = round(
-            max(0.0, stats["seconds"] - stats["encoder_seconds"] - stats["successor_seconds"]), 4
-        )
+        stats = self._stats(clock, self.expanded, self.generated)
+        exhausted = None
+        if found is None:
+            exhausted = Exhausted(stop, budget, clock.elapsed(), self.expanded, at_limit)
+            stats["exhausted"] = exhausted.as_json()
         return SearchResult(
-            found is not None, [self.tree.nodes[i] for i in path[1:]], self.tree, stats
+            found is not None, [self.tree.nodes[i] for i in path[1:]], self.tree, stats, exhausted
         )

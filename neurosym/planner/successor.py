@@ -24,11 +24,17 @@ from neurosym.scene import Scene
 class Prediction:
     """B predicted states.
 
-    ``states`` is the successor's own representation (latent tokens, boxes);
-    the arrays are what the planner reads: relation probabilities (B, S, S, R)
-    in the domain's relation order, movable probabilities (B, S), predicted
-    boxes ``lo``/``hi`` (B, S, 3), and ``valid`` (B,) false where the
-    successor knows the action is impossible (the oracle's collisions).
+    ``states`` is the world model's own representation (latent tokens, or
+    nothing for the box oracle); the arrays are what the planner reads:
+    relation probabilities (B, S, S, R) in the domain's relation order,
+    movable probabilities (B, S), the segments' boxes ``lo``/``hi`` (B, S, 3),
+    and ``valid`` (B,), false where the geometry says the action cannot work.
+    The boxes are part of the state: each step moves its parent's boxes, so a
+    placed object keeps the box its skill gave it.  ``anchor`` (B, S, 3) is
+    the model's own centre estimate, whose change from step to step moves
+    the boxes (None: the model predicts no motion of its own), and ``scene``
+    the geometry shared by every state planned from one observation
+    (:class:`neurosym.planner.geometry.SceneGeometry`).
     """
 
     states: Any
@@ -37,6 +43,8 @@ class Prediction:
     lo: np.ndarray
     hi: np.ndarray
     valid: np.ndarray
+    anchor: np.ndarray | None = None
+    scene: Any = None
 
     def __len__(self) -> int:
         return int(self.relations.shape[0])
@@ -47,18 +55,20 @@ class Prediction:
 
     @staticmethod
     def concat(preds: list[Prediction]) -> Prediction:
-        """One batch from several (``states`` must be numpy arrays or torch tensors)."""
+        """One batch from several of the same observation."""
         if len(preds) == 1:
             return preds[0]
-        if isinstance(preds[0].states, np.ndarray):
-            states = np.concatenate([p.states for p in preds])
+        first = preds[0].states
+        if hasattr(first, "concat"):
+            states = type(first).concat([p.states for p in preds])
         else:
-            import torch
-
-            states = torch.cat([p.states for p in preds])
+            states = np.concatenate([p.states for p in preds])
         fields = ("relations", "movable", "lo", "hi", "valid")
         arrays = [np.concatenate([getattr(p, f) for p in preds]) for f in fields]
-        return Prediction(states, *arrays)
+        anchor = None
+        if preds[0].anchor is not None:
+            anchor = np.concatenate([p.anchor for p in preds])
+        return Prediction(states, *arrays, anchor=anchor, scene=preds[0].scene)
 
 
 @dataclass
@@ -82,7 +92,43 @@ class SuccessorStats:
         }
 
 
+@dataclass
+class ModelStep:
+    """What a world model predicts for B states: its own states and readings of them.
+
+    ``relations`` (B, S, S, R) or None where the model leaves relations to
+    the boxes (the geometric oracle); ``movable`` (B, S); ``centre`` (B, S, 3)
+    the model's own box-centre estimate, or None where it predicts no motion
+    beyond what the skill's geometry gives.
+    """
+
+    states: Any
+    relations: np.ndarray | None
+    movable: np.ndarray
+    centre: np.ndarray | None
+
+
+class WorldModel(Protocol):
+    """A plain model adapter: encodes an observation and predicts skills' effects.
+
+    It knows nothing of boxes or feasibility; the planner wraps it once in
+    :class:`neurosym.planner.geometric_successor.GeometricSuccessor`.
+    """
+
+    name: str
+
+    def encode(self, scene: Scene) -> ModelStep:
+        """The observed scene as a batch of one."""
+        ...
+
+    def step(self, states: Any, actions: ActionBatch) -> ModelStep:
+        """After action b applied to ``states[b]`` (B states, B actions)."""
+        ...
+
+
 class Successor(Protocol):
+    """What the object memory and the closed loop need of a successor."""
+
     name: str
     stats: SuccessorStats
 

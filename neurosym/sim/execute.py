@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurosym.errors import NeurosymError
-from neurosym.grounding import literal_probabilities
+from neurosym.grounding import BELIEF, goal_holds, literal_probabilities
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.plan import Plan, PlanStep
@@ -108,6 +108,6 @@ def world_literals(goal: Goal, domain: Domain, labels: Labels) -> np.ndarray:
 
 def goal_achieved(goal: Goal, domain: Domain, labels: Labels) -> tuple[bool, np.ndarray]:
     """Whether some disjunct fully holds in the world, and each literal's truth."""
-    truth = world_literals(goal, domain, labels) >= 0.5
-    holds = any(all(truth[i] for i in d) for d in goal.disjunct_indices)
+    truth = world_literals(goal, domain, labels) >= BELIEF
+    holds = bool(goal_holds(goal, truth.astype(np.float64)))
     return holds, truth

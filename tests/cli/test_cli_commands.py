@@ -98,10 +98,13 @@ def test_check_passes_on_the_shipped_examples(family: str, tmp_path: Path) -> No
     assert "0 failed: goal holds" in table.stdout
     as_json = neurosym("check", folder / "scene.npz", folder / "expect.g", "--json", cwd=tmp_path)
     assert as_json.returncode == 0, as_json.stderr
-    rows = json.loads(as_json.stdout)
-    assert isinstance(rows, list) and rows
+    record = json.loads(as_json.stdout)
+    assert record["format"] == "neurosym.check/1" and record["holds"] is True
+    assert [a["chosen"] for a in record["alternatives"]] == [True]
+    rows = record["literals"]
+    assert rows
     for row in rows:
-        assert set(row) == {"literal", "value", "expected", "pass"}
+        assert set(row) == {"literal", "atom", "value", "expected", "pass"}
         assert row["pass"] is True and row["value"] in (0.0, 1.0)
         assert row["value"] == (1.0 if row["expected"] else 0.0)
     lines = [ln for ln in folder.joinpath("expect.g").read_text().splitlines() if ln.strip()]
@@ -116,10 +119,11 @@ def test_check_exits_1_when_an_expectation_fails(tmp_path: Path) -> None:
     assert "1 passed, 1 failed: goal does not hold" in table.stdout
     failing = [ln for ln in table.stdout.splitlines() if ln.endswith("FAIL")]
     assert len(failing) == 1 and failing[0].startswith("not on(pink_can, table)")
-    rows = json.loads(neurosym("check", TABLE, expect, "--json", cwd=tmp_path).stdout)
+    rows = json.loads(neurosym("check", TABLE, expect, "--json", cwd=tmp_path).stdout)["literals"]
     assert [r["pass"] for r in rows] == [True, False]
     assert rows[1] == {
         "literal": "not on(pink_can, table)",
+        "atom": "on(pink_can, table)",
         "value": 1.0,
         "expected": False,
         "pass": False,

@@ -10,14 +10,17 @@ import numpy as np
 
 from neurosym.planner.placement import (
     OBJECT_CLEARANCE,
+    REASONS,
     Hosts,
+    _moved,
     balanced_batch,
     collides_batch,
+    corridor_blocked_batch,
     place_batch,
-    placement_free_batch,
     push_batch,
-    settle_batch,
 )
+from neurosym.planner.surfaces import Surfaces
+from neurosym.relations import settle_batch
 
 
 def _one(*values: float) -> list[np.ndarray]:
@@ -55,8 +58,13 @@ def collides(
 def placement_free(
     lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z: float, walls: np.ndarray | None
 ) -> bool:
-    """:func:`placement_free_batch` for one placement."""
-    return bool(placement_free_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), walls)[0])
+    """The spot is free and so is the slide-in corridor to it, for one placement."""
+    o_ = np.array([o])
+    size = hi[o] - lo[o]
+    spot = np.array([[x - size[0] / 2, y - size[1] / 2, z]])
+    s_lo, s_hi = _moved(lo[None], hi[None], o_, spot)
+    blocked = corridor_blocked_batch(s_lo, s_hi, o_, walls)[0]
+    return not (collides_batch(s_lo, s_hi, o_, walls)[0] or blocked)
 
 
 def balanced(lo: np.ndarray, hi: np.ndarray, carrier: int, x: float, y: float) -> bool:
@@ -65,16 +73,38 @@ def balanced(lo: np.ndarray, hi: np.ndarray, carrier: int, x: float, y: float) -
 
 
 def place(
-    lo: np.ndarray, hi: np.ndarray, o: int, x: float, y: float, z: float, hosts: Hosts
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: int,
+    x: float,
+    y: float,
+    z: float,
+    hosts: Hosts,
+    surfaces: Surfaces | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Where ``o``'s box comes to rest when released at (x, y, z); None where it cannot work."""
-    works, new_lo, new_hi = place_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts)
-    return (new_lo[0], new_hi[0]) if works[0] else None
+    out = place_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts, surfaces)
+    return (out.lo[0], out.hi[0]) if out.works[0] else None
+
+
+def place_reason(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: int,
+    x: float,
+    y: float,
+    z: float,
+    hosts: Hosts,
+    surfaces: Surfaces | None = None,
+) -> str:
+    """Why releasing ``o`` at (x, y, z) cannot work ("" where it can)."""
+    out = place_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts, surfaces)
+    return REASONS[int(out.reason[0])]
 
 
 def push_to(
     lo: np.ndarray, hi: np.ndarray, o: int, dx: float, dy: float, hosts: Hosts
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Where ``o``'s box ends after sliding by (dx, dy); None where the push cannot work."""
-    works, new_lo, new_hi = push_batch(lo[None], hi[None], np.array([o]), *_one(dx, dy), hosts)
-    return (new_lo[0], new_hi[0]) if works[0] else None
+    out = push_batch(lo[None], hi[None], np.array([o]), *_one(dx, dy), hosts)
+    return (out.lo[0], out.hi[0]) if out.works[0] else None

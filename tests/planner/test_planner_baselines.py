@@ -20,7 +20,6 @@ from plankit import (
     stacked_scene,
 )
 
-from neurosym.lang.domain import default_domain
 from neurosym.planner.baselines import GreedyCEM, RandomShooting
 
 #: Small sample counts keep these fast; the 1-step goal needs no more on the oracle.
@@ -83,7 +82,7 @@ def test_time_limit_holds(planner):
     the clock must cut them short, not wait for them."""
     limit = 0.3
     big = {"cem_samples": 100, "shooting_sequences": 2000, "chunk": 32}
-    slow = SlowOracle(default_domain().relations, seconds_per_state=2e-3)
+    slow = SlowOracle(seconds_per_state=2e-3)
     result, wall = solve(
         stacked_scene(),
         IMPOSSIBLE,

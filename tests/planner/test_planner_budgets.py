@@ -14,7 +14,6 @@ from plankit import (
 )
 
 from neurosym.errors import NeurosymError
-from neurosym.lang.domain import default_domain
 from neurosym.planner.search import SearchConfig
 
 #: Seconds allowed beyond +10 % of a time limit for set-up (first successor call, scoring).
@@ -94,9 +93,8 @@ def test_partial_plan_makes_progress_with_graded_scores():
     Both boxes clear, goal needs 2 steps (red onto the tray, blue onto red); with
     one step allowed, the plan is one of them and scores above the start.
     """
-    d = default_domain()
     result, _ = solve(
-        flat_scene(), THREE_STEP, successor=SoftOracle(d.relations), max_depth=1, max_nodes=50
+        flat_scene(), THREE_STEP, successor=SoftOracle(), max_depth=1, max_nodes=50
     )
     assert not result.found
     tree = result.tree
@@ -108,8 +106,7 @@ def test_partial_plan_makes_progress_with_graded_scores():
 
 
 def test_soft_oracle_still_solves_with_enough_depth():
-    d = default_domain()
-    result, _ = solve(flat_scene(), THREE_STEP, successor=SoftOracle(d.relations))
+    result, _ = solve(flat_scene(), THREE_STEP, successor=SoftOracle())
     assert result.found and len(result.plan) == 2
 
 

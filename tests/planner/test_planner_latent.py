@@ -1,4 +1,4 @@
-"""The learned successor behind the planner, with the shipped default model."""
+"""The learned world model behind the planner's geometric layer, with the shipped default model."""
 
 from __future__ import annotations
 
@@ -8,12 +8,18 @@ import plankit
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations
 from neurosym.planner.choices import ChoiceGenerator
-from neurosym.planner.latent import GEOMETRY_DISCOUNT, LatentSuccessor, model_probabilities
+from neurosym.planner.geometric_successor import GEOMETRY_DISCOUNT, GeometricSuccessor
+from neurosym.planner.latent import LearnedModel, model_probabilities
+
+
+def learned(domain, discount: bool = True) -> GeometricSuccessor:
+    """The shipped model in the planner's geometric layer."""
+    return GeometricSuccessor(LearnedModel.load(None, domain), domain, discount)
 
 
 def test_default_model_plans_a_one_step_goal():
     scene = plankit.flat_scene()
-    successor = LatentSuccessor.load(None, plankit.domain())
+    successor = learned(plankit.domain())
     result, _ = plankit.solve(scene, "on(red_box, tray)", successor=successor)
     assert result.found
     assert [n.action.skill for n in result.plan] == ["pick_place"]
@@ -22,7 +28,7 @@ def test_default_model_plans_a_one_step_goal():
 
 def test_placements_into_occupied_space_are_invalid():
     scene = plankit.flat_scene()
-    successor = LatentSuccessor.load(None, plankit.domain())
+    successor = learned(plankit.domain())
     root = successor.initial(scene)
     red, green = scene.index("red_box"), scene.index("green_box")
     tray = scene.index("tray")
@@ -53,7 +59,7 @@ def test_objects_outside_the_goal_are_no_supports():
 def test_root_boxes_are_the_observed_boxes():
     # The pose head is only trusted for change: the root's boxes are the observation's.
     scene = plankit.flat_scene()
-    root = LatentSuccessor.load(None, plankit.domain()).initial(scene)
+    root = learned(plankit.domain()).initial(scene)
     boxes = scene.boxes()
     np.testing.assert_allclose(root.lo[0], boxes.lo, atol=1e-9)
     np.testing.assert_allclose(root.hi[0], boxes.hi, atol=1e-9)
@@ -61,7 +67,7 @@ def test_root_boxes_are_the_observed_boxes():
 
 def test_a_placement_puts_the_box_where_the_skill_puts_it():
     scene = plankit.flat_scene()
-    successor = LatentSuccessor.load(None, plankit.domain())
+    successor = learned(plankit.domain())
     root = successor.initial(scene)
     red, tray = scene.index("red_box"), scene.index("tray")
     size = root.hi[0, red] - root.lo[0, red]
@@ -76,8 +82,8 @@ def test_a_placement_puts_the_box_where_the_skill_puts_it():
 def test_relations_the_boxes_contradict_are_discounted():
     scene = plankit.flat_scene()
     domain = plankit.domain()
-    checked = LatentSuccessor.load(None, domain).initial(scene).relations[0]
-    raw = LatentSuccessor.load(None, domain, check_geometry=False).initial(scene).relations[0]
+    checked = learned(domain).initial(scene).relations[0]
+    raw = learned(domain, discount=False).initial(scene).relations[0]
     boxes = scene.boxes()
     holds = box_relations(boxes.lo, boxes.hi, domain.relations)
     contact = domain.relations.index("contact")
@@ -110,7 +116,7 @@ def test_check_reports_the_models_own_probabilities():
     scene = plankit.flat_scene()
     domain = plankit.domain()
     rel, _ = model_probabilities(scene, domain, None)
-    raw = LatentSuccessor.load(None, domain, check_geometry=False).initial(scene).relations[0]
-    planned = LatentSuccessor.load(None, domain).initial(scene).relations[0]
+    raw = learned(domain, discount=False).initial(scene).relations[0]
+    planned = learned(domain).initial(scene).relations[0]
     np.testing.assert_allclose(rel, raw, rtol=1e-6)
     assert not np.allclose(rel, planned)

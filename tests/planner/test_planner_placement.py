@@ -24,14 +24,14 @@ from plankit import make_scene
 from neurosym.lang.domain import default_domain
 from neurosym.planner.placement import (
     BALANCE_MARGIN,
-    CONTAINER_FLOOR,
     DROP_LIMIT,
     OBJECT_CLEARANCE,
     PUSHER_ROOM,
-    SNAP,
     WALL_INSET,
     Hosts,
 )
+from neurosym.relations import CONTAINER_FLOOR
+from neurosym.relations import SUPPORT_SNAP as SNAP
 
 TABLE_TOP = 0.4
 TABLE, BIN, A, B = 0, 1, 2, 3

@@ -25,8 +25,7 @@ from plankit import (
 from neurosym.grounding import literal_probabilities
 from neurosym.lang.domain import default_domain
 from neurosym.planner.choices import Choice
-from neurosym.planner.oracle import OracleSuccessor
-from neurosym.planner.placement import Hosts
+from neurosym.planner.scoring import score_prediction
 from neurosym.planner.search import BestFirstSearch, SearchConfig
 
 THRESHOLD = 0.5
@@ -232,13 +231,21 @@ def test_proposals_the_boxes_accept_come_first():
         {"table": plankit._TABLE, "tray": plankit._TRAY, "red_box": plankit._RED, "crate": crate}
     )
     domain = default_domain()
-    successor = OracleSuccessor(domain.relations, domain)
+    successor = plankit.oracle()
     goal = plankit.goal("on(red_box, tray)", s)
     planner = BestFirstSearch(successor, s, goal, domain, SearchConfig())
     root = successor.initial(s)
-    planner.hosts = Hosts.of(s, domain, root.movable[0] >= 0.5)
     red, tray = s.index("red_box"), s.index("tray")
-    params = planner._params([Choice("pick_place", red, tray)], root, 0, 8)
+    node = planner._add(None, None, root, 0, planner_scores(planner, root), 0.0)
+    params, outcome = planner._params(node, [Choice("pick_place", red, tray)], root, 0, 8)
     lo, hi = root.lo[0], root.hi[0]
-    assert len(params) == 8
-    assert all(place(lo, hi, red, *p, planner.hosts) is not None for p in params)
+    assert len(params) == 8 and outcome.works.all()
+    hosts = root.scene.hosts
+    assert all(place(lo, hi, red, *p, hosts) is not None for p in params)
+    # The proposals the geometry turned down are on the node, by reason.
+    assert node.rejected.get("occupied", 0) > 0
+    assert node.rejected_examples and node.rejected_examples[0].skill == "pick_place"
+
+
+def planner_scores(planner, pred):
+    return score_prediction(planner.goal, planner.domain, pred, planner.config.threshold)

@@ -1,0 +1,182 @@
+"""The successor every planner uses: a world model wrapped once in the scene's geometry.
+
+A world model (the learned eRDTransformer or eRD-GNN, or the geometric
+oracle's box model) predicts relations and, for a learned one, where each
+segment's box centre goes.  This layer adds what a relation classifier
+cannot know, in one place for best-first search, the baselines and the
+oracle alike:
+
+- **Feasibility.**  A skill the boxes and surfaces say cannot work is invalid
+  (:mod:`neurosym.planner.geometry`), with the reason.
+- **Boxes along the branch.**  A child's boxes are its parent's, moved by
+  the model's predicted centre *change* over that one step (the pose head's
+  absolute error on a part seen from one side reaches 15 cm; its change is
+  nearly exact), and the acted-on object's box is where the skill puts it.
+  A placed object keeps its placed box through later steps.
+- **The discount.**  Relations the boxes contradict keep
+  :data:`GEOMETRY_DISCOUNT` of their probability (all but contact, whose
+  few-millimetre gaps partial views do not resolve), so the goal test asks
+  the model and the boxes to agree; a model without relations of its own
+  (the oracle) gets the boxes' relations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from neurosym.grounding import BELIEF
+from neurosym.lang.domain import Domain
+from neurosym.planner.actions import ActionBatch
+from neurosym.planner.box_relations import box_relations
+from neurosym.planner.geometry import Aim, SceneGeometry, SkillGeometry, skill_geometries
+from neurosym.planner.placement import Outcome
+from neurosym.planner.successor import Prediction, SuccessorStats, Timer, WorldModel
+from neurosym.scene import Scene
+
+#: Share of a relation's probability kept where the predicted boxes contradict it.
+GEOMETRY_DISCOUNT = 0.5
+
+
+class GeometricSuccessor:
+    """A world model with the scene's geometry; see the module docstring."""
+
+    def __init__(self, model: WorldModel, domain: Domain, discount: bool = True) -> None:
+        self.model = model
+        self.domain = domain
+        self.name = model.name
+        self.discount = discount
+        self.skills: dict[str, SkillGeometry] = skill_geometries(domain)
+        self.checked = np.array([r != "contact" for r in domain.relations])
+        self.stats = SuccessorStats()
+
+    def initial(self, scene: Scene) -> Prediction:
+        """The observed scene: its boxes, and the model's reading of it (B = 1)."""
+        with Timer(self.stats, "encode_seconds"):
+            out = self.model.encode(scene)
+            known = scene.movable()
+            movable = out.movable[0] >= BELIEF if known is None else known
+            geometry = SceneGeometry.of(scene, self.domain, movable)
+            boxes = scene.boxes()
+            pred = Prediction(
+                out.states,
+                out.relations,
+                out.movable.astype(np.float32),
+                boxes.lo[None].astype(np.float64),
+                boxes.hi[None].astype(np.float64),
+                np.ones(1, bool),
+                anchor=None if out.centre is None else out.centre.astype(np.float64),
+                scene=geometry,
+            )
+            self._relate(pred)
+            return pred
+
+    def geometry(self, skill: str) -> SkillGeometry | None:
+        """The skill's geometry, or None for a skill left to the model alone."""
+        return self.skills.get(skill)
+
+    def propose(
+        self,
+        pred: Prediction,
+        index: int,
+        skill: str,
+        target: int,
+        aim: Aim,
+        n: int,
+        rng: np.random.Generator,
+        uniform_fraction: float,
+    ) -> np.ndarray:
+        """(n, D) parameters for ``skill`` on ``target`` in state ``index``.
+
+        Skills without geometry get uniform samples within the domain's bounds.
+        """
+        geometry = self.skills.get(skill)
+        if geometry is None:
+            low, high = self.domain.skills[skill].bounds
+            return rng.uniform(low, high, size=(n, len(low)))
+        lo, hi = pred.lo[index], pred.hi[index]
+        return geometry.propose(lo, hi, target, aim, n, rng, uniform_fraction, pred.scene)
+
+    def judge(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> Outcome | None:
+        """Whether each action can work on its row's state; None for skills without geometry."""
+        geometry = self.skills.get(actions.skill)
+        if geometry is None:
+            return None
+        o = np.asarray(actions.target, int)
+        return geometry.judge(parent.lo[rows], parent.hi[rows], o, actions.params, parent.scene)
+
+    def land(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> np.ndarray:
+        """(B,) the supports uniform parameters land on, their heights set to land there."""
+        geometry = self.skills.get(actions.skill)
+        if geometry is None:
+            return np.full(len(actions), -1)
+        o = np.asarray(actions.target, int)
+        return geometry.land(parent.lo[rows], parent.hi[rows], o, actions.params, parent.scene)
+
+    def successors(
+        self,
+        parent: Prediction,
+        index: int | np.ndarray,
+        actions: ActionBatch,
+        outcome: Outcome | None = None,
+    ) -> Prediction:
+        """Predictions after each action applied to state ``index`` of ``parent``.
+
+        ``outcome`` is the geometry's verdict on these actions when the caller
+        already judged them (the search does, to pick workable proposals).
+        """
+        with Timer(self.stats, "step_seconds", len(actions)):
+            rows = np.broadcast_to(np.asarray(index), (len(actions),)).copy()
+            if outcome is None:
+                outcome = self.judge(parent, rows, actions)
+            out = self.model.step(_take(parent.states, rows), actions)
+            lo, hi = parent.lo[rows].copy(), parent.hi[rows].copy()
+            anchor = None
+            if out.centre is not None and parent.anchor is not None:
+                anchor = out.centre.astype(np.float64)
+                shift = anchor - parent.anchor[rows]
+                shift = np.where(np.isfinite(shift), shift, 0.0)
+                lo += shift
+                hi += shift
+            valid = np.ones(len(actions), bool)
+            if outcome is not None:
+                valid = outcome.works.copy()
+                i = np.flatnonzero(valid)
+                o = np.asarray(actions.target, int)[i]
+                lo[i, o], hi[i, o] = outcome.lo[i], outcome.hi[i]
+            pred = Prediction(
+                out.states,
+                out.relations,
+                out.movable.astype(np.float32),
+                lo,
+                hi,
+                valid,
+                anchor=anchor,
+                scene=parent.scene,
+            )
+            self._relate(pred)
+            return pred
+
+    def _relate(self, pred: Prediction) -> None:
+        """Relations from the boxes for a model without its own, else the discount.
+
+        A classifier that is right 95 % of the time per pair is wrong somewhere
+        in most multi-step plans, and a plan is only as good as its last
+        state's relations; where the boxes disagree with it, the relation keeps
+        :data:`GEOMETRY_DISCOUNT` of its probability, and search still ranks
+        by the model.
+        """
+        holds = box_relations(pred.lo, pred.hi, self.domain.relations)
+        if pred.relations is None:
+            pred.relations = holds.astype(np.float32)
+            return
+        if not self.discount:
+            return
+        keep = holds | ~self.checked[None, None, None, :]
+        pred.relations = np.where(keep, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
+
+
+def _take(states, rows: np.ndarray):
+    """The model states of ``rows`` (numpy arrays, torch tensors and batches alike)."""
+    if isinstance(states, np.ndarray):
+        return states[rows]
+    return states.select(rows)
