@@ -86,6 +86,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "go to the folder of the same name without .json, the chart to .png",
     )
     e.add_argument("--quiet", action="store_true", help="no progress bar")
+    e.add_argument(
+        "--json",
+        action="store_true",
+        help="print only the summary JSON object (the one written to --out, "
+        '"format": "neurosym.bench-summary/1") instead of the table',
+    )
     e.set_defaults(handler=run_eval)
 
 
@@ -180,6 +186,9 @@ def run_eval(args: argparse.Namespace) -> int:
     }
     write_text(out, json.dumps(record, indent=1) + "\n")
     plot_success([summary], out.with_suffix(".png"), title=str(tasks.folder))
+    if args.json:
+        print(json.dumps(record, indent=1))
+        return 0
     print(format_summary(summary))
     print(f"summary {out}, chart {out.with_suffix('.png')}")
     return 0

@@ -80,6 +80,9 @@ def run_parse(args: argparse.Namespace) -> int:
     domain = _domain(args.domain)
     goal = load_goal(args.goal, scene, domain)
     _print_notes(goal)
+    if args.json:
+        print(json.dumps(parse_json(goal, scene, args.goal), indent=2))
+        return 0
     for k, disjunct in enumerate(goal.disjuncts):
         if len(goal.disjuncts) > 1:
             print(f"disjunct {k + 1}:")
