@@ -31,7 +31,6 @@ COMMAND_MODULES = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """``--help`` shows each option's default, unless it has none or its help already says it.
 
@@ -70,6 +69,7 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
 
+def build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="neurosym",
         description="Neuro-symbolic task planning from segmented point clouds.",

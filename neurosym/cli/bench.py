@@ -98,12 +98,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _bar(quiet: bool, desc: str, unit: str):
     from tqdm import tqdm
 
-    e.add_argument(
-        "--json",
-        action="store_true",
-        help="print only the summary JSON object (the one written to --out, "
-        '"format": "neurosym.bench-summary/1") instead of the table',
-    )
     def make(total: int, initial: int = 0):
         return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=quiet)
 
@@ -192,6 +186,3 @@ def run_eval(args: argparse.Namespace) -> int:
     print(format_summary(summary))
     print(f"summary {out}, chart {out.with_suffix('.png')}")
     return 0
-    if args.json:
-        print(json.dumps(record, indent=1))
-        return 0

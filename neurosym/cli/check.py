@@ -43,9 +43,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("goal", help="goal-language file")
     q.add_argument("--scene", required=True, help="scene .npz file whose segments it names")
     q.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
-    q.set_defaults(handler=run_parse)
-
-
     q.add_argument(
         "--json",
         action="store_true",
@@ -53,6 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         '"alternatives": [[{"literal", "predicate", "args" (segment names), "positive"}]], '
         '"notes"}; notes also go to stderr',
     )
+    q.set_defaults(handler=run_parse)
+
+
 def _domain(path: str | None):
     return load_domain(path) if path else default_domain()
 
@@ -86,9 +86,6 @@ def run_parse(args: argparse.Namespace) -> int:
     for k, disjunct in enumerate(goal.disjuncts):
         if len(goal.disjuncts) > 1:
             print(f"disjunct {k + 1}:")
-    if args.json:
-        print(json.dumps(parse_json(goal, scene, args.goal), indent=2))
-        return 0
         for lit in disjunct:
             args_text = ", ".join(f"{scene.names[i]}#{i}" for i in lit.args)
             sign = "" if lit.positive else "not "
