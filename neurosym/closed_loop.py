@@ -23,6 +23,7 @@ import numpy as np
 
 from neurosym.atomic import write_text
 from neurosym.errors import NeurosymError
+from neurosym.grounding import BELIEF
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal, compile_goal
 from neurosym.memory import (
@@ -185,7 +186,7 @@ class EpisodeLog:
 def movability(scene: Scene, successor: Successor) -> np.ndarray:
     """(S,) movable flags: the scene's ``kind`` key, else the successor's prediction."""
     movable = scene.movable()
-    return movable if movable is not None else successor.initial(scene).movable[0] >= 0.5
+    return movable if movable is not None else successor.initial(scene).movable[0] >= BELIEF
 
 
 def named_segments(goal: Goal) -> tuple[str, ...]:

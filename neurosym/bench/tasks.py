@@ -46,6 +46,7 @@ import numpy as np
 from neurosym.atomic import write_text
 from neurosym.engines import Engine, Processes, ProgressBar
 from neurosym.errors import NeurosymError
+from neurosym.grounding import BELIEF
 from neurosym.jsonfile import read_json
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.lang.goal import Goal, compile_goal, load_goal, scene_info
@@ -135,7 +136,7 @@ class TaskSettings:
             return cls(
                 tuple(data["k"]), data["n"], tuple(data["env"]), data["objects"], data["seed"]
             )
-        except (KeyError, TypeError) as exc:
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise NeurosymError(f"{where}: malformed task-set settings ({exc!r}).") from None
 
     def slots(self) -> list[tuple[str, int, str, int]]:
@@ -324,7 +325,7 @@ def _witness_step(
         choice = Choice(proposal.skill, names.index(proposal.object), support)
         if (
             choices.precondition_probability(choice, rel[None].astype(float), movable[None])[0]
-            < 0.5
+            < BELIEF
         ):
             continue
         if proposal.execute(world).ok:
@@ -522,7 +523,7 @@ def _task_from_meta(folder: Path, meta: dict) -> Task:
             tuple(str(x) for x in meta["literals"]),
             folder,
         )
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise NeurosymError(f"{folder / 'meta.json'}: malformed task record ({exc!r}).") from None
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from neurosym.grounding import Expr, evaluate, ground_formula
+from neurosym.grounding import BELIEF, Expr, evaluate, ground_formula
 from neurosym.lang.domain import Domain, Skill
 from neurosym.lang.formula import Atom, Formula, Not, Quantified, Var
 from neurosym.lang.goal import Goal
@@ -60,7 +60,7 @@ class ChoiceGenerator:
         objects and what rests on or against them).
         """
         names = self.scene.names
-        targets = [i for i in range(len(names)) if movable_probs[i] >= 0.5 and self.present[i]]
+        targets = [i for i in range(len(names)) if movable_probs[i] >= BELIEF and self.present[i]]
         supports = [s for s in range(len(names)) if self.present[s] and not self.topless[s]]
         if focus is not None:
             targets = [i for i in targets if i in focus]
@@ -74,7 +74,7 @@ class ChoiceGenerator:
                     Choice(skill_name, t, s)
                     for t in targets
                     for s in supports
-                    if s != t and (movable_probs[s] < 0.5 or (t, s) in self.goal_pairs)
+                    if s != t and (movable_probs[s] < BELIEF or (t, s) in self.goal_pairs)
                 ]
         return out
 

@@ -2,7 +2,7 @@
 
 It predicts no motion of its own and no relations: the planner's geometric
 layer (:mod:`neurosym.planner.geometric_successor`) moves the acted-on
-object's box exactly as DESIGN.md's skill semantics say and grounds the
+object's box exactly as the skills' semantics (docs/formats.md) say and grounds the
 relations on the boxes with the simulator's definitions (the planner's
 contact estimate: :mod:`neurosym.planner.box_relations`).  So it is the
 successor on which the search is tested and a reference for learned models.

@@ -12,7 +12,7 @@ between the sparse samples of a farthest-point-sampled segment) or open
 (seen through: a gap, a cut-out).  Hidden cells are taken to continue the
 surface; open ones are not surface:
 
-- with the camera's position (scene key ``camera_eye``) a cell is hidden when
+- with the camera's pose (scene key ``camera_to_world``) a cell is hidden when
   the ray from the camera to it passes through another segment's box;
 - without it, when another segment stands on or next to it, closer than
   that segment is tall (the longest shadow a camera above 45 degrees casts);
@@ -41,8 +41,8 @@ CELL_PER_SPACING = 1.6
 GRID_MAX = 64
 #: Share of an object's footprint that must lie over surface cells for it to rest there.
 SUPPORT_FRACTION = 0.5
-#: Scene key holding the camera's world position (3,), when the sensor knows it.
-CAMERA_KEY = "camera_eye"
+#: Scene key holding the camera's pose (4, 4), when the sensor knows it.
+CAMERA_KEY = "camera_to_world"
 
 
 @dataclass(frozen=True)
@@ -123,16 +123,21 @@ class Surfaces:
 
 
 def camera_eye(scene: Scene) -> np.ndarray | None:
-    """The camera's world position from the scene's optional ``camera_eye`` key."""
+    """The camera's world position, from the scene's optional ``camera_to_world`` key.
+
+    RGB-D scenes carry the calibration's 4x4 camera-to-world matrix
+    (:mod:`neurosym.sensors.rgbd`) and the simulator writes the same; its
+    translation is where the camera is.
+    """
     if CAMERA_KEY not in scene.extra:
         return None
-    eye = np.asarray(scene.extra[CAMERA_KEY])
-    if eye.shape != (3,) or eye.dtype.kind not in "fi" or not np.isfinite(eye).all():
+    pose = np.asarray(scene.extra[CAMERA_KEY])
+    if pose.shape != (4, 4) or pose.dtype.kind not in "fi" or not np.isfinite(pose).all():
         raise SceneError(
-            f"{scene.path or 'the scene'}: key '{CAMERA_KEY}' must be 3 finite numbers (the "
-            f"camera's world position in metres), got {eye.dtype} {eye.shape}."
+            f"{scene.path or 'the scene'}: key '{CAMERA_KEY}' must be a finite 4x4 "
+            f"camera-to-world matrix (metres), got {pose.dtype} {pose.shape}."
         )
-    return eye.astype(np.float64)
+    return pose[:3, 3].astype(np.float64)
 
 
 def _cell_side(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float | None:

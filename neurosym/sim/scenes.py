@@ -12,7 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from neurosym.scene import Scene
-from neurosym.sim.camera import DEFAULT_CAMERA, CameraRange, Observation, render, sample_camera
+from neurosym.sim.camera import (
+    DEFAULT_CAMERA,
+    CameraRange,
+    Observation,
+    pinhole,
+    render,
+    sample_camera,
+)
 from neurosym.sim.errors import SimStateError
 from neurosym.sim.furniture import sample_furniture
 from neurosym.sim.labels import MIN_VISIBLE_POINTS, Labels, compute_labels
@@ -86,7 +93,12 @@ def scene_from_world(world: World, observation: Observation | None = None) -> Sc
         rgb=np.ascontiguousarray(obs.rgb[keep], np.uint8),
         kind=tuple(b.kind for b in bodies),
         types=tuple(b.type for b in bodies),
-        extra={"sim": np.array(world.sim_state().to_json(), dtype=np.str_)},
+        extra={
+            "sim": np.array(world.sim_state().to_json(), dtype=np.str_),
+            # Where the camera was, as a robot's calibration says it (the planner tells
+            # hidden surface from missing surface by it).
+            "camera_to_world": pinhole(obs.camera)[1],
+        },
     )
 
 

@@ -120,3 +120,26 @@ def test_check_reports_the_models_own_probabilities():
     planned = learned(domain).initial(scene).relations[0]
     np.testing.assert_allclose(rel, raw, rtol=1e-6)
     assert not np.allclose(rel, planned)
+
+
+def test_a_placed_object_keeps_its_placed_box_in_later_steps():
+    # Boxes travel along the branch: a later step moves the placed box only by that step's
+    # predicted change, so the pose head's absolute error does not come back.
+    scene = plankit.flat_scene()
+    successor = learned(plankit.domain())
+    root = successor.initial(scene)
+    red, green, tray, table = (scene.index(n) for n in ("red_box", "green_box", "tray", "table"))
+    top = root.hi[0, tray, 2]
+    onto_tray = np.array([[0.2, 0.6, top]])
+    first = ActionBatch("pick_place", np.array([red]), np.array([tray]), onto_tray)
+    one = successor.successors(root, 0, first)
+    placed = one.lo[0, red].copy()
+    x, y = -0.3, 0.4
+    second = ActionBatch(
+        "pick_place", np.array([green]), np.array([table]), np.array([[x, y, plankit.TABLE_TOP]])
+    )
+    two = successor.successors(one, 0, second)
+    assert one.valid.all() and two.valid.all()
+    step = two.anchor[0, red] - one.anchor[0, red]
+    np.testing.assert_allclose(two.lo[0, red], placed + step, atol=1e-9)
+    assert np.abs(step).max() < 0.02

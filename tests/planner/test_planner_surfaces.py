@@ -1,0 +1,157 @@
+"""Surfaces from the points (neurosym.planner.surfaces): where furniture that is no box carries."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from placekit import place_reason
+
+from neurosym.lang.domain import default_domain
+from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
+from neurosym.planner.surfaces import Surfaces, camera_eye
+from neurosym.scene import Scene, validate
+
+TOP = 0.4
+#: Where a camera in front of and above the furniture is, as a calibration gives it.
+EYE = (0.0, -0.6, 1.2)
+
+
+def grid(x0, x1, y0, y1, z, step=0.01, keep=None) -> np.ndarray:
+    """Points on a horizontal rectangle, ``keep(x, y)`` choosing which (None: all)."""
+    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, step), np.arange(y0, y1 + 1e-9, step))
+    pts = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, z)])
+    return pts if keep is None else pts[keep(pts[:, 0], pts[:, 1])]
+
+
+def cube(lo, hi, step=0.01) -> np.ndarray:
+    """Points on a box's top and its front face (what a camera in front sees of it)."""
+    top = grid(lo[0], hi[0], lo[1], hi[1], hi[2], step)
+    xs, zs = np.meshgrid(np.arange(lo[0], hi[0] + 1e-9, step), np.arange(lo[2], hi[2], step))
+    front = np.column_stack([xs.ravel(), np.full(xs.size, lo[1]), zs.ravel()])
+    return np.concatenate([top, front])
+
+
+def scene(parts: dict[str, tuple[str, str, np.ndarray]], eye=EYE) -> Scene:
+    points = np.concatenate([p for _, _, p in parts.values()])
+    segment = np.concatenate([np.full(len(p), i) for i, (_, _, p) in enumerate(parts.values())])
+    data = {
+        "points": points.astype(np.float32),
+        "segment": segment.astype(np.int32),
+        "names": np.array(list(parts), dtype=np.str_),
+        "kind": np.array([k for k, _, _ in parts.values()], dtype=np.str_),
+        "types": np.array([t for _, t, _ in parts.values()], dtype=np.str_),
+    }
+    if eye is not None:
+        pose = np.eye(4)
+        pose[:3, 3] = eye
+        data["camera_to_world"] = pose
+    return validate(data, "scene.npz")
+
+
+def legs(x0, x1, y0, y1) -> np.ndarray:
+    """A table's legs as a few vertical point columns (they only make the box reach the floor)."""
+    zs = np.arange(0.0, TOP, 0.02)
+    cols = [(x, y) for x in (x0, x1) for y in (y0, y1)]
+    return np.concatenate([np.column_stack([np.full(len(zs), x), np.full(len(zs), y), zs])
+                           for x, y in cols])  # fmt: skip
+
+
+BOX_LO, BOX_HI = (-0.02, 0.38, TOP), (0.02, 0.42, TOP + 0.04)
+
+
+def l_desk() -> Scene:
+    """An L-shaped top over x -0.4..0.4, y 0.3..0.9, missing the back-right quadrant."""
+    top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: (x < 0.0) | (y < 0.6))
+    desk = np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])
+    return scene({
+        "desk": ("environment", "support", desk),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    })  # fmt: skip
+
+
+def judge(s: Scene, x: float, y: float, z: float = TOP) -> str:
+    geometry = SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
+    b = s.boxes()
+    return place_reason(b.lo, b.hi, s.index("box"), x, y, z, geometry.hosts, geometry.surfaces)
+
+
+def test_an_l_shaped_top_carries_only_where_it_is():
+    s = l_desk()
+    assert judge(s, -0.2, 0.75) == ""  # the left arm
+    assert judge(s, 0.2, 0.45) == ""  # the front arm
+    assert judge(s, 0.2, 0.75) == "no_surface"  # over the missing corner: its box has a top
+
+
+def test_a_cut_out_is_no_surface():
+    hole = lambda x, y: (np.abs(x) < 0.1) & (np.abs(y - 0.6) < 0.1)  # noqa: E731
+    top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
+    s = scene({
+        "desk": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    })  # fmt: skip
+    assert judge(s, 0.0, 0.6) == "no_surface"
+    assert judge(s, 0.25, 0.6) == ""
+
+
+def test_a_recessed_basin_is_no_surface_at_the_rim_height():
+    basin = lambda x, y: (np.abs(x) < 0.12) & (np.abs(y - 0.6) < 0.12)  # noqa: E731
+    rim = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~basin(x, y))
+    floor = grid(-0.4, 0.4, 0.3, 0.9, TOP - 0.08, keep=basin)
+    s = scene({
+        "desk": ("environment", "support", np.concatenate([rim, floor, legs(-0.4, 0.4, 0.3, 0.9)])),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    })  # fmt: skip
+    assert judge(s, 0.0, 0.6) == "no_surface"
+
+
+def test_a_surface_hidden_behind_an_object_still_carries():
+    # A tall crate hides the table behind it from the camera: no table points there.
+    crate_lo, crate_hi = (-0.1, 0.5, TOP), (0.1, 0.55, TOP + 0.25)
+    shadow = lambda x, y: (np.abs(x) < 0.1) & (y > 0.5) & (y < 0.75)  # noqa: E731
+    table = np.concatenate(
+        [grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~shadow(x, y)), legs(-0.4, 0.4, 0.3, 0.9)]
+    )
+    parts = {
+        "table": ("environment", "support", table),
+        "crate": ("object", "box", cube(crate_lo, crate_hi)),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }
+    assert judge(scene(parts), 0.0, 0.7) == ""  # the camera's ray there passes through the crate
+    assert judge(scene(parts, eye=None), 0.0, 0.62) == ""  # without a camera: near a tall box
+
+
+def test_without_a_camera_an_unexplained_gap_is_no_surface():
+    s = l_desk()
+    s = Scene(s.points, s.segment, s.names, s.rgb, s.kind, s.types, {}, s.path)
+    assert judge(s, 0.2, 0.75) == "no_surface"
+
+
+def test_a_sparse_segment_falls_back_to_its_box():
+    # Too few points to tell a gap from a sampling hole: the box top carries everywhere.
+    rng = np.random.default_rng(0)
+    top = grid(-0.4, 0.4, 0.3, 0.9, TOP)[rng.choice(81 * 61, 30, replace=False)]
+    s = scene({
+        "desk": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    })  # fmt: skip
+    assert not Surfaces.of(s).mapped[0]
+    assert judge(s, 0.2, 0.75) == ""
+
+
+def test_placements_aim_where_a_surface_was_seen():
+    s = l_desk()
+    domain = default_domain()
+    geometry = SceneGeometry.of(s, domain, np.array([False, True]))
+    place = skill_geometries(domain)["pick_place"]
+    b = s.boxes()
+    rng = np.random.default_rng(0)
+    params = place.propose(b.lo, b.hi, 1, Aim(0), 400, rng, 0.0, geometry)
+    x, y = params[:, 0], params[:, 1]
+    assert not np.any((x > 0.03) & (y > 0.63))  # none over the missing corner (cell slack)
+
+
+def test_the_camera_pose_must_be_a_matrix():
+    s = l_desk()
+    s.extra["camera_to_world"] = np.zeros(3)
+    with pytest.raises(Exception, match="camera_to_world.*4x4"):
+        camera_eye(s)
