@@ -11,13 +11,18 @@ setup: $(STAMP)
 # torch goes in first, pinned: a looser request would pull a multi-GB CUDA build.
 $(STAMP): pyproject.toml
 	@if ! ldconfig -p | grep -q 'libusb-1.0.so.0'; then \
-		echo "installing libusb-1.0-0 (needed by open3d)"; \
+		echo "installing libusb-1.0-0 (needed by open3d, the [sensors] extra)"; \
 		apt-get update -qq && apt-get install -y -qq libusb-1.0-0; \
 	fi
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q -e '.[dev]'
+	@# open3d-cpu (the [sensors] extra on Linux x86_64) and open3d share one folder:
+	@# a venv that has the CUDA build gets it replaced, never both.
+	@if [ "$$(uname -sm)" = "Linux x86_64" ] && $(BIN)/pip show -q open3d >/dev/null 2>&1; then \
+		$(BIN)/pip uninstall -y -q open3d; \
+	fi
+	$(BIN)/pip install -q -e '.[sim,sensors,dev,cluster]'
 	touch $(STAMP)
 
 demo: setup

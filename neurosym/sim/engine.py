@@ -12,6 +12,8 @@ import os
 import sys
 import tempfile
 
+from neurosym.extras import require
+
 BANNER = "pybullet build time"
 
 
@@ -23,7 +25,7 @@ def _import_quietly() -> None:
         saved = os.dup(2)
         os.dup2(captured.fileno(), 2)
         try:
-            import pybullet  # noqa: F401
+            require("pybullet")  # a missing simulator is named, with its install line
         finally:
             os.dup2(saved, 2)
             os.close(saved)
