@@ -239,15 +239,11 @@ def main() -> None:
         "".join(map(str, settings.ks)), n, "-".join(settings.envs), settings.split, settings.seed
     )
     folder = args.out / name
-    bar = tqdm(total=len(settings.slots()), desc="tasks", disable=args.quiet)
 
-    def progress(slots):
-        for slot in slots:
-            yield slot
-            bar.update()
+    def progress(total: int, initial: int):
+        return tqdm(total=total, initial=initial, desc="tasks", disable=args.quiet)
 
     tasks = generate_tasks(folder, settings, progress=progress)
-    bar.close()
     made = time.perf_counter()
     summaries, task_seconds = [], 0.0
     for run in runs:

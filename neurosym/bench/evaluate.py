@@ -37,6 +37,7 @@ from neurosym.memory import ObjectMemory, predicted_motion
 from neurosym.plan import Plan, PlanStep
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
+from neurosym.planner.budget import MIN_DEPTH
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor, SuccessorStats
 from neurosym.planner.threads import use_planning_threads
@@ -59,17 +60,17 @@ class EvalConfig:
     """One configuration of the benchmark: successor, planner and how plans are executed.
 
     ``model`` is ``oracle`` or a model directory (None: the shipped model).
-    ``max_depth`` bounds plan length; left at None, :func:`evaluate` makes it
-    the search default or the longest witness of the task set if that is
-    longer, the same for every task, so that no task is lost to a depth limit
-    and no planner is told a task's k.
+    ``time_limit`` and ``max_depth`` left at None follow each goal as
+    ``neurosym solve``'s defaults do (:mod:`neurosym.planner.budget`), so the
+    benchmark measures the default flags; :func:`evaluate` fixes the closed
+    loop's step budget from the task set's longest witness.
     """
 
     model: str | None = "oracle"
     planner: str = "best-first"
     memory: bool = False
     closed_loop: bool = False
-    time_limit: float = 10.0
+    time_limit: float | None = None
     max_depth: int | None = None
     max_steps: int | None = None
     seed: int = 0
@@ -89,22 +90,27 @@ class EvalConfig:
         self.search()  # SearchConfig checks the search settings
 
     @property
-    def depth(self) -> int:
-        return self.max_depth if self.max_depth is not None else SearchConfig().max_depth
-
-    @property
     def step_budget(self) -> int:
         """Steps a closed loop may execute: room to repair each of the plan's steps once."""
-        return self.max_steps if self.max_steps is not None else 2 * self.depth
+        if self.max_steps is not None:
+            return self.max_steps
+        return 2 * (self.max_depth if self.max_depth is not None else MIN_DEPTH)
 
     def search(self) -> SearchConfig:
-        return SearchConfig(max_depth=self.depth, time_limit=self.time_limit, seed=self.seed)
+        """The search settings: what was set, the rest following each goal (planner.budget)."""
+        return SearchConfig(max_depth=self.max_depth, time_limit=self.time_limit, seed=self.seed)
 
     def for_tasks(self, tasks: TaskSet) -> EvalConfig:
-        """This configuration with its depth bound fixed for ``tasks`` (see the class doc)."""
-        if self.max_depth is not None or not tasks.tasks:
+        """This configuration with its closed-loop step budget fixed for ``tasks``.
+
+        The budget gives every task room to repair each of its steps once; the
+        planner itself is not told a task's k (its depth follows the goal).
+        """
+        if self.max_steps is not None or not tasks.tasks:
             return self
-        return replace(self, max_depth=max(self.depth, max(t.k for t in tasks.tasks)))
+        longest = max(t.k for t in tasks.tasks)
+        depth = self.max_depth if self.max_depth is not None else max(MIN_DEPTH, longest)
+        return replace(self, max_steps=2 * depth)
 
     @property
     def label(self) -> str:
@@ -239,24 +245,33 @@ def _closed_loop(
         _, labels = observe(world)
         view = scene if memory is None else memory.augment(scene)
         category = "step_limit"
+        rest: list[PlanStep] = []  # what is left of the last plan found, after its first step
+        last_ok = True
         for t in range(config.step_budget + 1):
             plan = planning.plan(view, task, tally)
             if t == 0:
                 tally.found = plan.found
                 tally.steps_planned = len(plan.steps)
-            if not plan.found:
+            if plan.found:
+                steps = list(plan.steps)
+            elif rest and last_ok:
+                # A replan that ran out of budget does not throw away a plan that was found
+                # and is going well: the last step worked, so its remaining steps still apply.
+                steps = rest
+            else:
                 category = "no_plan"
                 break
-            if not plan.steps:  # the planner believes the goal holds
+            if not steps:  # the planner believes the goal holds
                 category = "goal_failed"
                 break
             if t == config.step_budget:
                 break
-            step = plan.steps[0]
+            step, rest = steps[0], steps[1:]
             params = tuple(step.params[n] for n in SIM_SKILLS[step.skill])
             result = Proposal(step.skill, step.object, params, step.support).execute(world)
             tally.executed.append(_step_record(step, result))
             tally.steps_executed += 1
+            last_ok = result.ok
             if not result.ok:
                 tally.skill_failures.append(result.reason)
             observation, labels = observe(world)

@@ -57,6 +57,7 @@ from neurosym.scene import Scene, load_scene, save_scene, scene_arrays
 from neurosym.sim.execute import execute_plan, goal_achieved
 from neurosym.sim.furniture import FAMILIES
 from neurosym.sim.labels import Labels
+from neurosym.sim.placement import free_spot
 from neurosym.sim.proposals import Proposal, random_skill
 from neurosym.sim.scenes import NUM_OBJECTS, generate_world, observe, world_from_scene
 from neurosym.sim.world import World
@@ -67,8 +68,13 @@ TASK_FORMAT = "neurosym.bench-task/1"
 SPLITS = ("train", "heldout")
 #: Predicates goals are made of, in order of preference within a tier (see _tier).
 GOAL_PREDICATES = ("on", "inside", "left", "right", "front", "behind")
-#: Each step moves a different object, so k is bounded by the objects a world holds.
-MAX_K = NUM_OBJECTS[1]
+#: Each step moves a different object, so k is bounded by the objects a world can hold:
+#: worlds get more objects than usual (up to this many) only where k asks for them.
+MAX_K = 8
+#: Kinds of task a set may hold: ``mixed`` (any skill, any purposeful literal) and
+#: ``one_support`` (every step puts its object on or into one and the same support, so
+#: the goal asks for several objects on one shelf layer, table or tray).
+TASK_FAMILIES = ("mixed", "one_support")
 #: Tasks per plan length at most (four-digit task ids).
 MAX_PER_K = 2000
 #: World seeds tried for one task before giving up.
@@ -92,6 +98,7 @@ class TaskSettings:
     envs: tuple[str, ...]
     split: str = "heldout"
     seed: int = 0
+    family: str = "mixed"
 
     def __post_init__(self) -> None:
         """Settings come from the command line: one readable error for each kind of mistake."""
@@ -120,6 +127,10 @@ class TaskSettings:
             )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise NeurosymError(f"the seed must be an integer >= 0, got {self.seed!r}.")
+        if self.family not in TASK_FAMILIES:
+            raise NeurosymError(
+                f"unknown task family {self.family!r}; expected {' or '.join(TASK_FAMILIES)}."
+            )
 
     def as_json(self) -> dict:
         return {
@@ -128,13 +139,19 @@ class TaskSettings:
             "env": list(self.envs),
             "objects": self.split,
             "seed": self.seed,
+            "family": self.family,
         }
 
     @classmethod
     def from_json(cls, data: dict, where: str) -> TaskSettings:
         try:
             return cls(
-                tuple(data["k"]), data["n"], tuple(data["env"]), data["objects"], data["seed"]
+                tuple(data["k"]),
+                data["n"],
+                tuple(data["env"]),
+                data["objects"],
+                data["seed"],
+                data.get("family", "mixed"),  # sets made before families were mixed
             )
         except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise NeurosymError(f"{where}: malformed task-set settings ({exc!r}).") from None
@@ -308,6 +325,7 @@ def _witness_step(
     choices: ChoiceGenerator,
     eligible: set[str],
     others: list[int],
+    family: str,
 ) -> tuple[World, _Draft | None]:
     """Try proposals until one is purposeful and keeps every earlier step purposeful.
 
@@ -318,7 +336,7 @@ def _witness_step(
     rel = labels.relations[:, :, [RELATIONS.index(r) for r in domain.relations]]
     movable = np.array([k == "object" for k in labels.kind], np.float64)
     for _ in range(STEP_TRIES):
-        proposal = random_skill(world, rng)
+        proposal = _propose(world, draft, rng, family, eligible)
         if proposal is None or proposal.object not in eligible or not _in_bounds(proposal, domain):
             continue
         support = names.index(proposal.support) if proposal.support else -1
@@ -340,6 +358,19 @@ def _witness_step(
     return world, None
 
 
+def _propose(
+    world: World, draft: _Draft, rng: np.random.Generator, family: str, eligible: set[str]
+) -> Proposal | None:
+    """A random skill; for ``one_support``, a placement onto the first step's support."""
+    if family == "mixed":
+        return random_skill(world, rng)
+    support = draft.steps[0].support if draft.steps else None
+    pool = sorted(eligible)
+    name = pool[int(rng.integers(len(pool)))]
+    spot = free_spot(world, name, rng, on=support)
+    return None if spot is None else Proposal("pick_place", name, spot.xyz, spot.support)
+
+
 def _goal_text(task_id: str, k: int, env: str, literals: list[str]) -> str:
     header = f"# {task_id}: {k}-step task in a {env} world (made by 'neurosym tasks')\n"
     return header + "\n".join(literals) + "\n"
@@ -354,7 +385,7 @@ def _attempt(
 ) -> tuple[Scene, list[Proposal], list[_Candidate], list[Labels], int]:
     """One world seed: the scene, witness, chosen literals, states and seed, or _Rejected."""
     world_seed = int(rng.integers(2**31 - 1))
-    count = int(rng.integers(max(k, NUM_OBJECTS[0]), NUM_OBJECTS[1] + 1))
+    count = int(rng.integers(max(k, NUM_OBJECTS[0]), max(k, NUM_OBJECTS[1]) + 1))
     with generate_world(env, world_seed, settings.split, count) as world:
         scene, first = observe(world)
     names = scene.names
@@ -374,7 +405,9 @@ def _attempt(
     world = world_from_scene(scene)
     try:
         for j in range(k):
-            world, grown = _witness_step(world, draft, rng, domain, choices, eligible, others)
+            world, grown = _witness_step(
+                world, draft, rng, domain, choices, eligible, others, settings.family
+            )
             if grown is None:
                 raise _Rejected(f"no purposeful step {j + 1} in {STEP_TRIES} tries")
             draft = grown
@@ -383,6 +416,11 @@ def _attempt(
     chosen = []
     for j, step in enumerate(draft.steps):
         found = _achieved_by(draft, j + 1, names.index(step.object), others)
+        if settings.family == "one_support":
+            support = names.index(draft.steps[0].support)
+            found = [c for c in found if c.other == support and c.predicate in ("on", "inside")]
+            if not found:
+                raise _Rejected(f"step {j + 1} achieved nothing about the shared support")
         best = min(_tier(c, scene.kind) for c in found)
         pool = [c for c in found if _tier(c, scene.kind) == best]
         chosen.append(pool[int(rng.integers(len(pool)))])

@@ -48,8 +48,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     t.add_argument("--k", type=_ints, default=(1, 2, 3, 4), help="plan lengths, e.g. 1,2,3,4")
     t.add_argument("--n", type=int, default=25, help="tasks per plan length")
-    t.add_argument("--env", type=_names, default=FAMILIES, help="e.g. shelf,table,drawer")
+    t.add_argument(
+        "--env",
+        type=_names,
+        default=FAMILIES,
+        help="comma-separated families (docs/furniture.md), e.g. shelf,table,drawer or "
+        "proc_shelf,proc_cabinet,proc_table,proc_desk,proc_boards",
+    )
     t.add_argument("--objects", choices=("heldout", "train"), default="heldout")
+    t.add_argument(
+        "--family",
+        choices=("mixed", "one_support"),
+        default="mixed",
+        help="mixed: any skill and purposeful literal per step; one_support: every step puts "
+        "its object on or into the same support",
+    )
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--out", required=True, help="task-set folder")
     t.add_argument("--workers", type=int, default=1, help="processes (one per core)")
@@ -108,12 +121,13 @@ def run_tasks(args: argparse.Namespace) -> int:
     from neurosym.bench.tasks import TaskSettings, generate_tasks
 
     check_outputs([], {}, folders={"--out": args.out})
-    settings = TaskSettings(args.k, args.n, args.env, args.objects, args.seed)
-    with open_engine(args.workers, args.ray) as engine, RunSummary(engine, "tasks") as run:
-        tasks = generate_tasks(
-            args.out, settings, progress=run.counting(_bar(args.quiet, "tasks", "task")),
-            engine=engine,
-        )
+    settings = TaskSettings(args.k, args.n, args.env, args.objects, args.seed, args.family)
+    with (
+        open_engine(args.workers, args.ray) as engine,
+        RunSummary(engine, "tasks", args.quiet) as run,
+    ):
+        bar = run.counting(_bar(args.quiet, "tasks", "task"))
+        tasks = generate_tasks(args.out, settings, progress=bar, engine=engine)
     counts = {k: sum(t.k == k for t in tasks.tasks) for k in settings.ks}
     shown = ", ".join(f"{n} with k={k}" for k, n in counts.items())
     print(f"{len(tasks.tasks)} tasks in {tasks.folder} ({shown}); index {tasks.folder}/tasks.json")
@@ -159,7 +173,10 @@ def run_eval(args: argparse.Namespace) -> int:
         [args.tasks], {"--out": out, "chart": out.with_suffix(".png")},
         folders={"results": out.with_suffix("")},
     )
-    with open_engine(args.workers, args.ray) as engine, RunSummary(engine, "tasks") as run:
+    with (
+        open_engine(args.workers, args.ray) as engine,
+        RunSummary(engine, "tasks", args.quiet) as run,
+    ):
         results = evaluate(
             tasks,
             config,

@@ -5,12 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 
+from neurosym.cli.engine_args import add_ray_argument, open_engine
 from neurosym.errors import NeurosymError
 
-FAMILIES = ("shelf", "table", "drawer")
+#: The default families (the shipped model's); every family is in neurosym.sim.furniture.FAMILIES.
+ORIGINAL_FAMILIES = ("shelf", "table", "drawer")
 
 
 def _envs(text: str) -> tuple[str, ...]:
+    from neurosym.sim.furniture import FAMILIES  # the simulator only when --env is given
+
     envs = tuple(e.strip() for e in text.split(",") if e.strip())
     bad = [e for e in envs if e not in FAMILIES]
     if bad or not envs:
@@ -28,11 +32,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         "observations, labels and actions (docs/ARCHITECTURE.md). Re-running the same "
         "command resumes an interrupted collection.",
     )
-    c.add_argument("--env", type=_envs, default=FAMILIES, help="e.g. shelf,table,drawer")
+    c.add_argument(
+        "--env",
+        type=_envs,
+        default=ORIGINAL_FAMILIES,
+        help="comma-separated families (docs/furniture.md): shelf, table, drawer (the "
+        "default), proc_shelf, proc_cabinet, proc_table, proc_desk, proc_boards",
+    )
     c.add_argument("--episodes", type=int, required=True)
     c.add_argument("--steps", type=int, default=4, help="skills per episode")
     c.add_argument("--out", required=True, help="dataset folder")
     c.add_argument("--workers", type=int, default=1, help="processes (one per core)")
+    add_ray_argument(c)
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--points", type=int, default=128, help="points kept per segment")
     c.add_argument(
@@ -115,13 +126,15 @@ def run_collect(args: argparse.Namespace) -> int:
         object_library=args.library,
         heldout_family=args.heldout_family,
     )
-    manifest = collect(args.out, settings, workers=args.workers, progress=not args.quiet)
+    with open_engine(args.workers, args.ray) as engine:
+        manifest = collect(args.out, settings, progress=not args.quiet, engine=engine)
     run = manifest["last_run"]
     rate = run["transitions"] / run["seconds"] if run["seconds"] else 0.0
+    startup = f", Ray start-up {engine.startup_seconds:.1f} s" if args.ray else ""
     print(
         f"{args.out}: {manifest['transitions']} transitions in {len(manifest['shards'])} shards; "
         f"this run made {run['transitions']} in {run['seconds']:.1f} s ({rate:.1f}/s, "
-        f"{args.workers} workers)"
+        f"{run['engine']}, {run['retries']} retries{startup})"
     )
     return 0
 

@@ -19,19 +19,20 @@ import json
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from contextlib import closing
 from dataclasses import asdict, dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
 from neurosym.atomic import write_text
+from neurosym.engines import Engine, Processes
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.relations import RELATIONS, support_under
 from neurosym.scene import atomic_savez, sample_points
 from neurosym.sim.camera import camera_range
+from neurosym.sim.furniture import FAMILIES, ORIGINAL_FAMILIES
 from neurosym.sim.labels import Labels, newly_hidden
 from neurosym.sim.noise import SensorNoise
 from neurosym.sim.objects import LIBRARIES
@@ -39,7 +40,6 @@ from neurosym.sim.proposals import Proposal, occluding_place, occluding_push, ra
 from neurosym.sim.scenes import generate_world, observe
 from neurosym.sim.world import World
 
-FAMILIES = ("shelf", "table", "drawer")
 MANIFEST_FORMAT = "neurosym-transitions/1"
 #: Segments an episode is padded to (furniture parts plus objects never exceed it).
 MAX_SEGMENTS = 12
@@ -67,7 +67,7 @@ class CollectSettings:
     share their furniture and cameras.
     """
 
-    envs: tuple[str, ...] = FAMILIES
+    envs: tuple[str, ...] = ORIGINAL_FAMILIES
     episodes: int = 100
     steps: int = 3
     seed: int = 0
@@ -230,9 +230,10 @@ def _episode_plan(settings: CollectSettings, index: int) -> tuple[str, int, bool
     return env, world_seed, heldout
 
 
-def collect_shard(out_dir: str, shard: int, settings: CollectSettings) -> tuple[str, int, float]:
-    """Collect and write one shard; returns its file name, transitions and seconds."""
-    start = time.perf_counter()
+def collect_shard(settings: CollectSettings, shard: int) -> tuple[str, dict[str, np.ndarray]]:
+    """Shard ``shard``'s file name and arrays: a pure function of the settings (seed included)
+    and the index, so that any engine (``neurosym.engines``) may run it on any machine and
+    the driver writes what it returns."""
     domain = default_domain()
     first = shard * settings.episodes_per_shard
     last = min(settings.episodes, first + settings.episodes_per_shard)
@@ -245,9 +246,7 @@ def collect_shard(out_dir: str, shard: int, settings: CollectSettings) -> tuple[
     arrays = {key: np.stack([ep[key] for ep in episodes]) for key in episodes[0]}
     arrays["env"] = np.array([FAMILIES.index(settings.envs[i]) for i in envs], np.int8)
     arrays["heldout"] = np.array(heldouts, bool)
-    name = f"shard_{shard:05d}.npz"
-    atomic_savez(Path(out_dir) / name, arrays)
-    return name, len(episodes) * settings.steps, time.perf_counter() - start
+    return f"shard_{shard:05d}.npz", arrays
 
 
 #: Settings a manifest written before they existed implies.
@@ -336,9 +335,17 @@ def _resume(out: Path, settings: CollectSettings) -> list[str]:
 
 
 def collect(
-    out_dir: str | os.PathLike, settings: CollectSettings, workers: int = 1, progress: bool = True
+    out_dir: str | os.PathLike,
+    settings: CollectSettings,
+    workers: int = 1,
+    progress: bool = True,
+    engine: Engine | None = None,
 ) -> dict:
-    """Collect (or finish collecting) a dataset; returns the final manifest."""
+    """Collect (or finish collecting) a dataset; returns the final manifest.
+
+    Shards run on ``engine`` (default: ``workers`` local processes) and are written
+    here, each once, as they arrive.
+    """
     for env in settings.envs:
         if env not in FAMILIES:
             raise NeurosymError(f"unknown environment {env!r}; expected {', '.join(FAMILIES)}.")
@@ -364,33 +371,27 @@ def collect(
     start = time.perf_counter()
     made = 0
 
-    def done(name: str, transitions: int) -> None:
-        nonlocal made
-        finished.append(name)
-        made += transitions
-        write_text(
-            out / "manifest.json", json.dumps(_manifest(settings, domain, finished), indent=1)
-        )
-        bar.update(transitions)
-
+    engine = engine or Processes(workers)
     try:
-        if workers <= 1:
-            for k in todo:
-                name, n, _ = collect_shard(str(out), k, settings)
-                done(name, n)
-        else:
-            with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-                futures = [pool.submit(collect_shard, str(out), k, settings) for k in todo]
-                for f in futures:
-                    name, n, _ = f.result()
-                    done(name, n)
+        shards = engine.map(collect_shard, settings, todo, name=lambda k: f"{out}/shard_{k:05d}")
+        with closing(shards):  # stopped early, the engine stops its workers at once
+            for _, (name, arrays) in shards:
+                atomic_savez(out / name, arrays)
+                finished.append(name)
+                transitions = len(arrays["valid"]) * settings.steps
+                made += transitions
+                manifest = _manifest(settings, domain, finished)
+                write_text(out / "manifest.json", json.dumps(manifest, indent=1))
+                bar.update(transitions)
     finally:
         bar.close()
     manifest = _manifest(settings, domain, finished)
     manifest["last_run"] = {
         "transitions": made,
         "seconds": round(time.perf_counter() - start, 2),
-        "workers": workers,
+        "workers": engine.workers,
+        "engine": engine.label,
+        "retries": engine.retries,
     }
     write_text(out / "manifest.json", json.dumps(manifest, indent=1))
     return manifest
