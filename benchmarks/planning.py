@@ -39,12 +39,20 @@ from neurosym.bench.occlusion import (
     occlusion_tasks,
     results_table,
 )
-from neurosym.bench.report import Summary, detail_table, plot_success, success_table, summarize
+from neurosym.bench.report import (
+    Summary,
+    detail_table,
+    plot_success,
+    success_table,
+    summarize,
+    verdict_table,
+)
 from neurosym.bench.tasks import TaskSettings, generate_tasks
 from neurosym.closed_loop import LoopConfig
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import default_domain
 from neurosym.model.checkpoint import read_checkpoint_config
+from neurosym.planner.budget import resolve_budget
 from neurosym.planner.registry import make_successor
 from neurosym.planner.search import SearchConfig
 from neurosym.resources import default_model_dir
@@ -157,6 +165,11 @@ def section(
         "",
         detail_table(summaries),
         "",
+        "Both directions of the planner's verdict, open loop: plans reported found that reach",
+        "the goal, and (of all tasks) \"no plan\" whose best partial plan reached it anyway:",
+        "",
+        verdict_table(summaries),
+        "",
     ]
     lines += [f"- {note}" for note in notes]
     if notes:
@@ -178,11 +191,11 @@ def section(
     return "\n".join(lines)
 
 
-def replace_section(path: Path, text: str) -> None:
-    """Put ``text`` in place of the file's "## Planning success" section (or append it)."""
+def replace_section(path: Path, text: str, heading: str = SECTION) -> None:
+    """Put ``text`` in place of the file's ``heading`` section (or append it)."""
     old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmark results\n"
     lines = old.splitlines(keepends=True)
-    start = next((i for i, ln in enumerate(lines) if ln.rstrip() == SECTION), None)
+    start = next((i for i, ln in enumerate(lines) if ln.rstrip() == heading), None)
     if start is None:
         new = old.rstrip("\n") + "\n\n" + text
     else:
@@ -205,7 +218,9 @@ def main() -> None:
     ap.add_argument("--gnn", type=Path, default=HERE / "models/gnn", help="eRD-GNN model dir")
     ap.add_argument("--successors", type=lambda s: s.split(","), default=list(SUCCESSORS))
     ap.add_argument("--planners", type=lambda s: s.split(","), default=list(PLANNERS))
-    ap.add_argument("--time-limit", type=float, default=10.0, help="seconds per plan")
+    ap.add_argument(
+        "--time-limit", type=float, help="seconds per plan (default: the planner's, per goal)"
+    )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--no-closed-loop", dest="closed_loop", action="store_false",
                     help="skip eRDTransformer + best-first closed loop")
@@ -228,10 +243,11 @@ def main() -> None:
         sys.exit("nothing to run: every configuration was skipped")
     n = args.n
     settings = TaskSettings(args.k, n, tuple(args.env.split(",")), args.objects, args.seed)
-    bound = len(runs) * len(settings.slots()) * (args.time_limit + TASK_OVERHEAD) / args.workers
+    limit = args.time_limit or resolve_budget(None, None, None, max(settings.ks)).seconds
+    bound = len(runs) * len(settings.slots()) * (limit + TASK_OVERHEAD) / args.workers
     print(
         f"{len(runs)} configurations x {len(settings.slots())} tasks; at most about "
-        f"{bound / 60:.0f} min if every plan used its {args.time_limit:g} s limit"
+        f"{bound / 60:.0f} min if every plan used its {limit:g} s limit"
     )
     from tqdm import tqdm
 

@@ -35,9 +35,9 @@ from neurosym.lang.domain import Domain, default_domain
 from neurosym.lang.goal import load_goal
 from neurosym.memory import ObjectMemory, predicted_motion
 from neurosym.plan import Plan, PlanStep
+from neurosym.planner.budget import MIN_DEPTH
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
-from neurosym.planner.budget import MIN_DEPTH
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor, SuccessorStats
 from neurosym.planner.threads import use_planning_threads
@@ -153,6 +153,11 @@ class TaskResult:
     reason: str = ""
     #: Metres between the memory's belief of a hidden object's centre and the truth.
     belief_error: float | None = None
+    #: For an open-loop "no plan": whether executing the best partial plan reached the goal
+    #: anyway (a false "no plan"); None where a plan was found or nothing was executed.
+    partial_success: bool | None = None
+    #: For "no plan": which budget ran out (neurosym.planner.budget), empty otherwise.
+    exhausted: str = ""
 
     def as_json(self) -> dict:
         return {"format": RESULT_FORMAT, **asdict(self)}
@@ -222,7 +227,13 @@ def _open_loop(
     tally.found = plan.found
     tally.steps_planned = len(plan.steps)
     if not plan.found:
+        # The verdict's other direction: would the best partial plan have worked anyway?
         tally.category = "no_plan"
+        tally.exhausted = plan.stats.get("exhausted", {}).get("reason", "")
+        if plan.steps:
+            partial = execute_plan(scene, plan)
+            goal = load_goal(task.goal_path, scene, domain)
+            tally.partial_success = bool(goal_achieved(goal, domain, partial.after)[0])
         return tally
     execution = execute_plan(scene, plan)
     tally.executed = [

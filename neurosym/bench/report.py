@@ -91,6 +91,9 @@ class Summary:
     failed_predicates: dict[str, int]
     skill_failures: int
     errors: dict[str, str]
+    found_by_k: dict[int, Rate]
+    false_no_plan_by_k: dict[int, Rate]
+    planning_median_by_k: dict[int, float | None]
 
     def as_json(self) -> dict:
         return {
@@ -108,6 +111,9 @@ class Summary:
             "failed_predicates": self.failed_predicates,
             "skill_failures": self.skill_failures,
             "errors": self.errors,
+            "found_plans_succeed_by_k": {str(k): r.as_json() for k, r in self.found_by_k.items()},
+            "false_no_plan_by_k": {str(k): r.as_json() for k, r in self.false_no_plan_by_k.items()},
+            "planning_median_by_k": {str(k): v for k, v in self.planning_median_by_k.items()},
         }
 
 
@@ -133,7 +139,45 @@ def summarize(label: str, results: list[TaskResult]) -> Summary:
         failed_predicates=dict(sorted(predicates.items())),
         skill_failures=sum(len(r.skill_failures) for r in results),
         errors={r.id: r.error for r in results if r.category == "error"},
+        found_by_k={k: _rate([r for r in results if r.k == k and r.found]) for k in ks},
+        false_no_plan_by_k={k: _false_no_plan([r for r in results if r.k == k]) for k in ks},
+        planning_median_by_k={
+            k: _percentile([r.planning_seconds for r in results if r.k == k], 50) for k in ks
+        },
     )
+
+
+def _false_no_plan(results: list[TaskResult]) -> Rate:
+    """Of all tasks, those reported "no plan" whose best partial plan reached the goal."""
+    return Rate(sum(bool(r.partial_success) for r in results if not r.found), len(results))
+
+
+def verdict_table(summaries: list[Summary]) -> str:
+    """Markdown: per plan length, both directions of the planner's verdict and plan time.
+
+    "found, reached" is how often a plan reported found reaches the goal in
+    physics; "false no plan" how often, of all tasks, the planner said "no plan"
+    while its best partial plan would have reached the goal.
+    """
+    ks = sorted({k for s in summaries for k in s.by_k})
+    head = "| configuration | " + " | ".join(f"k = {k}" for k in ks) + " |"
+    lines = [head, "|---" * (len(ks) + 1) + "|"]
+    for s in summaries:
+        cells = []
+        for k in ks:
+            found, false, t = s.found_by_k.get(k), s.false_no_plan_by_k.get(k), None
+            t = s.planning_median_by_k.get(k)
+            if found is None:
+                cells.append("–")
+                continue
+            rate = f"{found.rate:.2f}" if found.n else "–"
+            timing = f"{t:.2f} s" if t is not None else "–"
+            cells.append(
+                f"found {found.successes}/{found.n} reached ({rate}); false no plan "
+                f"{false.successes}/{false.n}; median {timing}"
+            )
+        lines.append(f"| {s.label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def success_table(summaries: list[Summary]) -> str:

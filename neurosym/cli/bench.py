@@ -90,8 +90,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--closed-loop", action="store_true", help="replan after every step")
     e.add_argument("--workers", type=int, default=1, help="processes (one per core)")
     add_ray_argument(e)
-    e.add_argument("--time-limit", type=float, default=10.0, help="seconds per planning call")
-    e.add_argument("--max-depth", type=int, help="steps per plan (default: 4, or the longest task)")
+    e.add_argument(
+        "--time-limit",
+        type=float,
+        help="seconds per planning call (default: as 'neurosym solve', following the goal)",
+    )
+    e.add_argument(
+        "--max-depth",
+        type=int,
+        help="steps per plan (default: as 'neurosym solve', following the goal)",
+    )
     e.add_argument("--seed", type=int, default=0, help="planner seed")
     e.add_argument(
         "--out",
@@ -145,7 +153,10 @@ def eval_command(tasks: Path, config) -> str:
     parts += ["--planner", config.planner, "--memory", "on" if config.memory else "off"]
     if config.closed_loop:
         parts.append("--closed-loop")
-    parts += ["--time-limit", f"{config.time_limit:g}", "--max-depth", str(config.depth)]
+    if config.time_limit is not None:
+        parts += ["--time-limit", f"{config.time_limit:g}"]
+    if config.max_depth is not None:
+        parts += ["--max-depth", str(config.max_depth)]
     parts += ["--seed", str(config.seed)]
     return " ".join(parts)
 

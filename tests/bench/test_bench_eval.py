@@ -29,7 +29,7 @@ def test_oracle_solves_every_task_in_physics(oracle_run):
     for r in results:
         assert r.found and r.steps_executed == r.steps_planned >= 1
         assert r.successor_evaluations > 0 and r.planning_seconds > 0
-        assert r.config["max_depth"] == 4  # the search default covers k <= 2
+        assert r.config["max_depth"] is None  # the depth follows each goal
 
 
 def test_result_files_validate(oracle_run, tiny_tasks):

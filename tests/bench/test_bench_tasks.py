@@ -99,7 +99,8 @@ def test_rerun_keeps_finished_tasks_and_refuses_another_set(tiny_tasks):
     "kwargs, message",
     [
         ({"ks": (0,)}, "plan lengths must be integers from 1"),
-        ({"ks": (7,)}, "plan lengths must be integers from 1"),
+        ({"ks": (9,)}, "plan lengths must be integers from 1"),
+        ({"family": "stacks"}, "unknown task family"),
         ({"ks": (1, 1)}, "listed twice"),
         ({"n": 0}, "tasks per plan length"),
         ({"envs": ("kitchen",)}, "unknown environment"),
@@ -115,7 +116,7 @@ def test_bad_settings_are_one_readable_error(kwargs, message):
 
 def test_cli_reports_bad_input_with_exit_2(tmp_path, capsys):
     assert main(["tasks", "--k", "9", "--n", "1", "--out", str(tmp_path / "t")]) == 2
-    assert "plan lengths must be integers from 1 to 6" in capsys.readouterr().err
+    assert "plan lengths must be integers from 1 to 8" in capsys.readouterr().err
     assert main(["eval", str(tmp_path / "nothing"), "--model", "oracle"]) == 2
     assert "no tasks.json" in capsys.readouterr().err
 
@@ -126,3 +127,16 @@ def test_missing_task_files_are_reported(tiny_tasks, tmp_path):
     (broken / "tasks.json").write_text((tiny_tasks.folder / "tasks.json").read_text())
     with pytest.raises(NeurosymError, match="missing scene.npz"):
         load_tasks(broken)
+
+
+def test_one_support_tasks_put_every_object_on_the_same_support(tmp_path):
+    settings = TaskSettings((2,), 1, ("shelf",), "heldout", 3, "one_support")
+    tasks = generate_tasks(tmp_path / "one", settings)
+    (task,) = tasks.tasks
+    witness = json.loads(task.witness_path.read_text())
+    supports = {s["support"] for s in witness["steps"]}
+    assert [s["skill"] for s in witness["steps"]] == ["pick_place", "pick_place"]
+    assert len(supports) == 1
+    (support,) = supports
+    assert all(lit.endswith(f", {support})") for lit in task.literals)
+    assert tasks.settings.family == "one_support"
