@@ -20,6 +20,7 @@ from neurosym.errors import NeurosymError
 #: Modules under neurosym.cli that contribute sub-commands, in help order.
 COMMAND_MODULES = (
     "check",
+    "export",
     "show",
     "solve",
     "scene_cmds",

@@ -8,7 +8,7 @@ import sys
 
 from neurosym.checking import GROUNDINGS, check_goal, format_table
 from neurosym.lang.domain import default_domain, load_domain
-from neurosym.lang.goal import load_goal
+from neurosym.lang.goal import SECTIONS, load_goal
 from neurosym.scene import load_scene
 
 
@@ -20,7 +20,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "0 when the expectations hold, 1 when any fails, 2 on bad input.",
     )
     p.add_argument("scene", help="scene .npz file")
-    p.add_argument("expect", help="goal-language file of literals expected to hold")
+    p.add_argument("expect", help="goal-language file of literals expected to hold, or a PDDL "
+                   "problem file (its :init facts are the expectations; docs/pddl.md)")
+    p.add_argument("--section", choices=SECTIONS, default="init",
+                   help="for a PDDL problem file: check its :init facts or its :goal")
     p.add_argument("--domain", help="domain file (default: the shipped tabletop domain)")
     p.add_argument(
         "--grounding",
@@ -65,7 +68,7 @@ def _print_notes(goal) -> None:
 def run_check(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     domain = _domain(args.domain)
-    goal = load_goal(args.expect, scene, domain)
+    goal = load_goal(args.expect, scene, domain, section=args.section)
     _print_notes(goal)
     result = check_goal(scene, goal, domain, args.grounding, args.model)
     if args.json:

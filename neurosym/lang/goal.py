@@ -11,6 +11,7 @@ from __future__ import annotations
 from neurosym.lang.goal_compile import (
     MAX_ATOMS,
     MAX_DISJUNCTS,
+    SECTIONS,
     Goal,
     Literal,
     SceneInfo,
@@ -24,6 +25,7 @@ from neurosym.lang.goal_print import format_formula, format_goal
 __all__ = [
     "MAX_ATOMS",
     "MAX_DISJUNCTS",
+    "SECTIONS",
     "Goal",
     "Literal",
     "SceneInfo",

@@ -10,6 +10,12 @@ argument count, a relation of an object with itself and a goal that can
 never or always holds are errors; a quantifier over no segments and an
 alternative that contradicts itself (dropped) are warnings; naming a segment
 that is remembered but not visible in this view is a note.
+
+A PDDL problem file (:mod:`neurosym.lang.pddl_problem`) compiles to its
+``:goal``, or with ``section="init"`` to its ``:init`` facts; its ``:domain``
+must be the domain's name and its ``:objects`` must be scene segments of the
+types they are declared with.  Names in PDDL syntax match the scene's and the
+domain's up to case, as PDDL is case-insensitive.
 """
 
 from __future__ import annotations
@@ -29,7 +35,15 @@ from neurosym.lang.domain import (
     default_domain,
 )
 from neurosym.lang.formula import And, Atom, Const, Formula, Not, Or, Quantified, Term, Var
-from neurosym.lang.goal_parser import parse_goal
+from neurosym.lang.goal_parser import goal_syntax, parse_goal
+from neurosym.lang.pddl_problem import (
+    DeclaredObject,
+    Problem,
+    fold_case,
+    fold_name,
+    fold_type_name,
+    parse_problem,
+)
 from neurosym.lang.quantify import bindings, members
 from neurosym.lang.syntax import read_source, suggestion, word_list
 from neurosym.scene import Scene
@@ -41,6 +55,8 @@ MAX_DISJUNCTS = 4096
 MAX_ATOMS = 100_000
 #: Names listed in an unknown-object message before it says "and N more".
 _LISTED_NAMES = 20
+#: What a PDDL problem file compiles to: its goal, or its initial facts.
+SECTIONS = ("goal", "init")
 
 
 @dataclass(frozen=True)
@@ -257,8 +273,9 @@ class _Compiler:
             listed = ", ".join(names[:_LISTED_NAMES])
             if len(names) > _LISTED_NAMES:
                 listed += f" and {len(names) - _LISTED_NAMES} more"
-            raise self.fail(arg.span, f"unknown object '{arg.name}'"
-                            f"{suggestion(arg.name, names)}; the scene has {listed}.")
+            hint = _underscore_hint(arg.name, names) or suggestion(arg.name, names)
+            raise self.fail(arg.span, f"unknown object '{arg.name}'{hint}; the scene has "
+                            f"{listed}.")
         if not self.info.observed[self.index[arg.name]] and arg.name not in self.noted:
             self.noted.add(arg.name)
             self.tell(arg.span, f"'{arg.name}' is in the scene but not observed in this view; "
@@ -273,6 +290,73 @@ class _Compiler:
             raise self.fail(q.span, f"'{_header(q)}' needs to know which segments are "
                             f"{q.type}, but the scene has no 'kind' key; pass the "
                             f"predicted movability (movable=...).")
+
+    # -- PDDL problem files and case-insensitive names ----------------------------------
+
+    def fold(self, f: Formula) -> Formula:
+        return fold_case(f, self.info.names, self.domain.predicates(), self.domain.types)
+
+    def problem_formula(self, problem: Problem, section: str) -> Formula:
+        """The problem's goal or initial facts, once its domain and objects check out."""
+        if problem.domain is not None and problem.domain.casefold() != self.domain.name.casefold():
+            where = f" ({self.domain.path})" if self.domain.path else ""
+            raise self.fail(problem.domain_span, f"the problem is for domain "
+                            f"'{problem.domain}', but the goal is read with domain "
+                            f"'{self.domain.name}'{where}; expected (:domain "
+                            f"{self.domain.name}) or that domain's own file.")
+        formula = self.fold(problem.init_formula() if section == "init"
+                            else problem.goal_formula())
+        if problem.objects is not None:
+            declared = self.check_objects(problem.objects)
+            self.check_declared(formula, declared)
+        return formula
+
+    def check_objects(self, objects: tuple[DeclaredObject, ...]) -> set[str]:
+        """Each ``:objects`` entry is a scene segment of the type it is declared with."""
+        declared: dict[str, Span | None] = {}
+        for obj in objects:
+            name = fold_name(obj.name, self.info.names)
+            self.check_name(Const(name, obj.span))
+            if name in declared:
+                first = declared[name]
+                where = f" (first on line {first.line})" if first else ""
+                raise self.fail(obj.span, f"'{obj.name}' is declared twice in :objects{where}; "
+                                f"expected each object once.")
+            declared[name] = obj.span
+            if obj.type is not None:
+                self.check_declared_type(obj, name)
+        return set(declared)
+
+    def check_declared_type(self, obj: DeclaredObject, name: str) -> None:
+        t = fold_type_name(obj.type, self.domain.types)
+        if t not in self.domain.types:
+            known = list(self.domain.types)
+            hint = suggestion(t, known) or f"; the domain has {word_list(known)}"
+            raise self.fail(obj.type_span, f"unknown type '{obj.type}'{hint}.")
+        types = self.info.types
+        if types is None or not (t in BUILTIN_TYPES or self.info.specific):
+            return  # the scene does not say; the goal's own checks still apply
+        segment_types = types[self.index[name]]
+        if t not in segment_types:
+            actual = max(segment_types, key=lambda x: len(self.domain.ancestors(x)))
+            raise self.fail(obj.type_span, f"the problem declares {name} a {t}, but in the "
+                            f"scene it is {actual}; expected '{name} - {actual}'.")
+
+    def check_declared(self, f: Formula, declared: set[str]) -> None:
+        """With an ``:objects`` section, the problem names only the objects it declares."""
+        stack = [f]
+        while stack:
+            node = stack.pop()
+            if isinstance(node, Atom):
+                for arg in node.args:
+                    if isinstance(arg, Const) and arg.name in self.index \
+                            and arg.name not in declared:
+                        raise self.fail(arg.span, f"'{arg.name}' is not declared in the "
+                                        f"problem's (:objects ...); expected it listed there.")
+            elif isinstance(node, (And, Or)):
+                stack.extend(node.parts)
+            else:
+                stack.append(node.body)
 
     # -- expansion into disjunctive normal form ---------------------------------------
 
@@ -403,6 +487,18 @@ def _header(q: Quantified) -> str:
     return f"{q.kind} {q.var} in {q.type}"
 
 
+def _underscore_hint(name: str, names: list[str]) -> str:
+    """For PDDL's ``shelf-top``: the scene's ``shelf_top``, which no suggestion may rank first."""
+    if "-" not in name:
+        return ""
+    spelled = name.replace("-", "_")
+    match = next((n for n in names if n == spelled), None) or next(
+        (n for n in names if n.casefold() == spelled.casefold()), None)
+    if match is None:
+        return ""
+    return f" (did you mean '{match}'? scene names have '_' where PDDL names often have '-')"
+
+
 def compile_goal(
     goal: str | Formula,
     scene: Scene | SceneInfo,
@@ -410,12 +506,17 @@ def compile_goal(
     *,
     movable: np.ndarray | None = None,
     path: str | None = None,
+    section: str = "goal",
 ) -> Goal:
     """The ground goal that ``goal`` (text or a parsed formula) states about ``scene``.
 
     ``movable`` is the model's movability prediction, used only when the scene
-    has no ``kind`` key (see :func:`scene_info`).
+    has no ``kind`` key (see :func:`scene_info`).  ``section`` picks what a PDDL
+    problem file compiles to: its ``:goal`` or its ``:init`` facts (one
+    conjunction); it does not apply to other goal text.
     """
+    if section not in SECTIONS:
+        raise ValueError(f"section must be one of {SECTIONS}, not {section!r}")
     domain = domain or default_domain()
     if isinstance(scene, SceneInfo):
         if movable is not None:
@@ -424,8 +525,14 @@ def compile_goal(
     else:
         info = scene_info(scene, domain, movable)
     source = goal if isinstance(goal, str) else ""
-    formula = parse_goal(goal, path) if isinstance(goal, str) else goal
-    return _Compiler(info, domain, path, source).compile(formula)
+    compiler = _Compiler(info, domain, path, source)
+    if not isinstance(goal, str):
+        return compiler.compile(goal)
+    syntax = goal_syntax(goal)
+    if syntax == "problem":
+        return compiler.compile(compiler.problem_formula(parse_problem(goal, path), section))
+    formula = parse_goal(goal, path)
+    return compiler.compile(compiler.fold(formula) if syntax == "sexpr" else formula)
 
 
 def load_goal(
@@ -434,7 +541,8 @@ def load_goal(
     domain: Domain | None = None,
     *,
     movable: np.ndarray | None = None,
+    section: str = "goal",
 ) -> Goal:
-    """Read a goal file and compile it against ``scene``."""
+    """Read a goal file and compile it against ``scene`` (``section``: see :func:`compile_goal`)."""
     text = read_source(path, GoalError, "goal")
-    return compile_goal(text, scene, domain, movable=movable, path=str(path))
+    return compile_goal(text, scene, domain, movable=movable, path=str(path), section=section)

@@ -1,10 +1,13 @@
 """Goal text to a formula tree (``grammar/goal.lark``).
 
-A ``.g`` file holds one of two syntaxes, told apart by its first tokens
+A goal file holds one of three syntaxes, told apart by its first tokens
 (comments skipped) so that each gets its own, precise syntax errors:
 
+* **a PDDL problem file** when the text starts with ``(define``
+  (:mod:`neurosym.lang.pddl_problem`); its ``:goal`` is the goal;
+
 * **s-expressions** when the text starts with ``(`` and, after any further
-  ``(`` and ``not``, comes ``and``/``or``, or ``forall``/``exists`` followed
+  ``(`` and ``not``, comes ``and``/``or``/``:goal``, or ``forall``/``exists`` followed
   by ``(``, or a name *not* followed by ``(``:
   ``(and (on a b) (not (left a b)))``, ``(not (on a b))``, ``(on a b)``;
 * **the DSL** otherwise: ``on(a, b) and left(a, b)``, ``(on(a, b) or left(a, b))``,
@@ -18,6 +21,11 @@ A line continues onto the next inside parentheses, after ``and``, ``or``,
 everything to its right up to the end of the line or the closing parenthesis
 as its body.  Inside a body the bound name is a variable, anywhere else a name
 is a scene object.  Several top-level s-expressions are conjoined as well.
+
+Comments start with ``#`` or ``;`` (PDDL's) and run to the end of the line.
+In the PDDL syntaxes the keywords are case-insensitive, as in PDDL; names are
+matched to the scene's and the domain's by :func:`neurosym.lang.pddl_problem.fold_case`
+when the goal is compiled.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from lark.visitors import v_args
 
 from neurosym.errors import GoalError, Span
 from neurosym.lang.formula import And, Atom, Const, Formula, Not, Or, Quantified, Var
+from neurosym.lang.pddl_problem import parse_problem, reject_unsupported
 from neurosym.lang.sexpr import SexprBuilder, flatten, term
 from neurosym.lang.syntax import Grammar, check_depth, meta_span, syntax_error, token_span
 from neurosym.resources import grammar_path
@@ -157,10 +166,10 @@ def _grammar() -> Grammar:
         postlex=_LineJoiner(),
         propagate_positions=True,
     )
-    return Grammar(lark, _WORDS, "#")
+    return Grammar(lark, _WORDS, "#;")
 
 
-_SCAN = re.compile(r"#[^\n]*|\s+|(\?\w+|\w+|\S)")
+_SCAN = re.compile(r"[#;][^\n]*|\s+|([?:]?[\w-]+|\S)")
 
 
 def _tokens(text: str) -> Iterator[str]:
@@ -169,19 +178,21 @@ def _tokens(text: str) -> Iterator[str]:
 
 
 def goal_syntax(text: str) -> str:
-    """``"sexpr"`` or ``"dsl"``: which of the two goal syntaxes ``text`` is written in."""
+    """``"problem"``, ``"sexpr"`` or ``"dsl"``: which goal syntax ``text`` is written in."""
     tokens = _tokens(text)
     if next(tokens, "") != "(":
         return "dsl"
     head = next(tokens, "")
-    while head in ("(", "not"):
+    if head.lower() == "define":
+        return "problem"
+    while head == "(" or head.lower() == "not":
         head = next(tokens, "")
     after = next(tokens, "")
-    if head in ("and", "or"):
+    if head.lower() in ("and", "or", ":goal"):
         return "sexpr"
-    if head in ("forall", "exists"):
+    if head.lower() in ("forall", "exists"):
         return "sexpr" if after == "(" else "dsl"
-    if re.fullmatch(r"[A-Za-z_]\w*", head):
+    if re.fullmatch(r"[A-Za-z_][\w-]*", head):
         return "dsl" if after == "(" else "sexpr"
     return "dsl"
 
@@ -192,8 +203,13 @@ def parse_goal(text: str, path: str | None = None) -> Formula:
         raise GoalError(path, text, Span(1, 1),
                         "the goal is empty: expected at least one relation, "
                         "but the file holds only comments or blank lines.")
+    syntax = goal_syntax(text)
+    if syntax == "problem":
+        return parse_problem(text, path).goal_formula()
+    if syntax == "sexpr":
+        reject_unsupported(text, path)
     grammar = _grammar()
-    start = "sgoal" if goal_syntax(text) == "sexpr" else "dsl"
+    start = "sgoal" if syntax == "sexpr" else "dsl"
     try:
         tree = grammar.lark.parse(text, start=start)
     except UnexpectedInput as exc:

@@ -35,12 +35,14 @@ def bindings(
     ``resolve`` gives the segment of a constant or an already bound variable,
     None for one bound further in.
     """
-    taken = _taken(q.body, q.var, resolve)
+    taken = {resolve(t) for t in companions(q.body, q.var)}
     return [i for i in candidates if i not in taken]
 
 
-def _taken(body: Formula, var: str, resolve: Callable[[Term], int | None]) -> set[int]:
-    taken: set[int] = set()
+def companions(body: Formula, var: str) -> list[Term]:
+    """The terms that share an atom with ``var`` in ``body``: a binding of ``var`` to
+    any of them is skipped.  Variables bound further in are not among them."""
+    found: dict[Term, None] = {}
     stack: list[tuple[Formula, frozenset[str]]] = [(body, frozenset())]
     while stack:
         f, hidden = stack.pop()  # hidden: bound further in, so not the outer meaning
@@ -48,15 +50,12 @@ def _taken(body: Formula, var: str, resolve: Callable[[Term], int | None]) -> se
             if not any(isinstance(a, Var) and a.name == var for a in f.args):
                 continue
             for a in f.args:
-                if isinstance(a, Var) and (a.name == var or a.name in hidden):
-                    continue
-                i = resolve(a)
-                if i is not None:
-                    taken.add(i)
+                if not (isinstance(a, Var) and (a.name == var or a.name in hidden)):
+                    found[a] = None
         elif isinstance(f, (And, Or)):
             stack.extend((p, hidden) for p in f.parts)
         elif isinstance(f, Not):
             stack.append((f.body, hidden))
         elif isinstance(f, Quantified) and f.var != var:  # a rebinding of var hides it
             stack.append((f.body, hidden | {f.var}))
-    return taken
+    return list(found)

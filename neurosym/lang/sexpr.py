@@ -74,7 +74,7 @@ class SexprBuilder(Transformer_NonRecursive):
 
     def squant(self, meta, children) -> Formula:
         kind, variables, body = children
-        return quantify(kind.value, variables, body)
+        return quantify(kind.value.lower(), variables, body)  # FORALL is forall, as in PDDL
 
     def typed_vars(self, meta, groups) -> list[TypedVar]:
         return [v for group in groups for v in group]
