@@ -101,11 +101,14 @@ def test_goal_already_true_exits_0_with_no_steps(work):
 def test_not_found_exits_1_and_writes_the_partial_plan(work):
     proc = solve(work, "scene.npz", "impossible.g", "--max-nodes", "2")
     assert proc.returncode == 1, proc.stderr
-    assert proc.stdout.startswith("no plan found within the budget")
+    # It names the budget that ran out, and by how much.
+    assert proc.stdout.startswith("no plan found: all 2 expansions were used (in ")
+    assert "raise --max-nodes" in proc.stdout
     assert "Traceback" not in proc.stderr
     data = json.loads((work / "plan.json").read_text())
     assert schema_errors(data, PLAN_SCHEMA) == []
     assert data["found"] is False and data["stats"]["expanded"] == 2
+    assert data["stats"]["exhausted"]["reason"] == "nodes"
 
 
 def test_a_baseline_planner_from_the_command_line(work):
@@ -172,19 +175,17 @@ def test_tree_prints_the_plan_branch(solved):
         assert f"#{i:<5} depth {node.depth}" in out
         assert tree.describe(node) in out
     assert "most promising unexpanded nodes" in out
-    listed = out.split("most promising unexpanded nodes")[1].strip().split("\n")[1:-1]
-    assert len(listed) == 3  # --top 3
-    assert out.rstrip().endswith(
-        f"{len(tree.nodes)} nodes, {sum(n.expanded for n in tree.nodes)} expanded"
-    )
+    listed = out.split("most promising unexpanded nodes")[1].split("\n")
+    assert sum(line.lstrip().startswith("#") for line in listed) == 3  # --top 3
+    assert f"{len(tree.nodes)} nodes, {sum(n.expanded for n in tree.nodes)} expanded" in out
 
 
 @pytest.mark.parametrize(
     "content, words",
     [
-        ("not json", ("not JSON",)),
+        ("not json", ("not valid JSON",)),
         ('{"format": "something else"}', ("not a neurosym search tree",)),
-        (None, ("cannot read the tree file",)),
+        (None, ("cannot read the search tree",)),
     ],
     ids=["not-json", "other-format", "missing"],
 )
