@@ -160,7 +160,8 @@ class Planner:
     domain); ``model`` a model directory, ``"oracle"`` (the geometric oracle)
     or None (the shipped model); ``planner`` one of ``best-first``, ``cem``,
     ``random``; ``search_settings`` are :class:`SearchConfig`'s fields
-    (``max_nodes=200``, ``max_depth=4``, ``time_limit=10.0``, ``seed=0``, ...).
+    (``max_nodes``, ``max_depth``, ``time_limit``: None follows the goal as
+    ``neurosym solve`` does; ``seed=0``, ...).
     """
 
     def __init__(

@@ -156,7 +156,9 @@ def test_goal_score_is_the_best_alternative_and_holds_thresholds_each_literal():
     np.testing.assert_allclose(goal_score(goal, p), [0.72, 0.7, 0.36])
     assert goal_holds(goal, p).tolist() == [True, True, True]
     assert goal_holds(goal, p, threshold=0.65).tolist() == [True, True, False]
-    assert goal_holds(goal, np.array([0.9, 0.5, 0.5])) == np.False_
+    # A literal holds at p >= threshold, as the planners' goal test and check say it.
+    assert goal_holds(goal, np.array([0.9, 0.5, 0.5])) == np.True_
+    assert goal_holds(goal, np.array([0.9, 0.49, 0.49])) == np.False_
 
 
 def test_constant_literals_get_the_batch_shape():

@@ -349,13 +349,28 @@ def _witness_step(
         if proposal.execute(world).ok:
             grown = draft.extended(proposal, *observe(world))
             moved = [names.index(s.object) for s in grown.steps]
-            if all(_achieved_by(grown, j + 1, o, others) for j, o in enumerate(moved)):
+            if all(_achieved_by(grown, j + 1, o, others) for j, o in enumerate(moved)) and (
+                family != "one_support" or _on_shared_support(grown, others)
+            ):
                 eligible.discard(proposal.object)
                 return world, grown
         # A failed or useless step changed the world: go back to the accepted prefix.
         world.close()
         world = _replay(draft.scene, draft.steps)
     return world, None
+
+
+def _shared_literals(draft: _Draft, step: int, others: list[int]) -> list[_Candidate]:
+    """What step ``step`` (from 1) achieved about the first step's support: on or inside it."""
+    names = draft.scene.names
+    support = names.index(draft.steps[0].support)
+    found = _achieved_by(draft, step, names.index(draft.steps[step - 1].object), others)
+    return [c for c in found if c.other == support and c.predicate in ("on", "inside")]
+
+
+def _on_shared_support(draft: _Draft, others: list[int]) -> bool:
+    """Every step so far put its object on or into the first step's support, and it stays."""
+    return all(_shared_literals(draft, j + 1, others) for j in range(len(draft.steps)))
 
 
 def _propose(
@@ -417,10 +432,7 @@ def _attempt(
     for j, step in enumerate(draft.steps):
         found = _achieved_by(draft, j + 1, names.index(step.object), others)
         if settings.family == "one_support":
-            support = names.index(draft.steps[0].support)
-            found = [c for c in found if c.other == support and c.predicate in ("on", "inside")]
-            if not found:
-                raise _Rejected(f"step {j + 1} achieved nothing about the shared support")
+            found = _shared_literals(draft, j + 1, others)
         best = min(_tier(c, scene.kind) for c in found)
         pool = [c for c in found if _tier(c, scene.kind) == best]
         chosen.append(pool[int(rng.integers(len(pool)))])

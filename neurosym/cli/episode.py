@@ -50,10 +50,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner", choices=sorted(PLANNERS), default="best-first")
     d = SearchConfig()
     p.add_argument(
-        "--plan-time", type=float, default=d.time_limit, help="seconds per planning call"
+        "--plan-time",
+        type=float,
+        default=d.time_limit,
+        help="seconds per planning call (default: as 'neurosym solve', following the goal; "
+        "never more than the episode has left)",
     )
-    p.add_argument("--max-nodes", type=int, default=d.max_nodes, help="nodes per planning call")
-    p.add_argument("--max-depth", type=int, default=d.max_depth, help="steps in a plan at most")
+    p.add_argument(
+        "--max-nodes",
+        type=int,
+        default=d.max_nodes,
+        help="nodes per planning call (default: as 'neurosym solve')",
+    )
+    p.add_argument(
+        "--max-depth",
+        type=int,
+        default=d.max_depth,
+        help="steps in a plan at most (default: as 'neurosym solve', following the goal)",
+    )
     p.add_argument("--samples", type=int, default=d.samples, help="parameter samples per choice")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--log", help="write the episode (scenes, plans, trees, memory) to this folder")
