@@ -2,7 +2,8 @@
 
 ``json.load`` on a file from outside fails in ways that are not the user's
 kind of error: random bytes raise ``UnicodeDecodeError``, 100,000 nested
-brackets raise ``RecursionError`` from the decoder, a huge file is read whole.
+brackets raise ``RecursionError`` from the decoder, a huge file is read whole,
+``NaN`` and ``Infinity`` (a Python extension, not JSON) reach ``int()`` as floats.
 :func:`read_json` checks the size, the encoding and the nesting depth *before*
 decoding, so every problem is a :class:`~neurosym.errors.NeurosymError` naming
 the file and the place.
@@ -11,6 +12,7 @@ the file and the place.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 
@@ -36,6 +38,21 @@ def nesting_depth(data: bytes) -> int:
     return int(np.cumsum(step).max(initial=0))
 
 
+class _NotJson(ValueError):
+    """A value Python's decoder accepts but JSON (RFC 8259) does not."""
+
+
+def _no_constant(name: str) -> object:
+    raise _NotJson(name)
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise _NotJson(f"the number {text[:40]} (beyond a double's range)")
+    return value
+
+
 def parse_json(
     data: bytes,
     path: str,
@@ -57,7 +74,9 @@ def parse_json(
             f"{max_depth} are accepted."
         )
     try:
-        return json.loads(text)
+        return json.loads(text, parse_constant=_no_constant, parse_float=_finite_float)
+    except _NotJson as exc:
+        raise error(f"{path}: the {what} holds {exc}, which JSON does not have.") from None
     except json.JSONDecodeError as exc:
         raise error(
             f"{path}: the {what} is not valid JSON (line {exc.lineno}, column {exc.colno}: "

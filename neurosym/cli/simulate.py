@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 
+from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
 from neurosym.outputs import check_outputs
@@ -80,6 +81,13 @@ def run_execute(args: argparse.Namespace) -> int:
     world_from_scene(scene).close()  # a scene without a usable 'sim' key fails here, cleanly
     domain = load_domain(args.domain) if args.domain else default_domain()
     plan = load_plan(args.plan, domain, scene.names)
+    movable = scene.movable()
+    for k, step in enumerate(plan.steps, 1):
+        if movable is not None and not movable[scene.index(step.object)]:
+            raise NeurosymError(
+                f"{plan_file(args.plan)}: step {k}: {step.object!r} is an environment segment "
+                f"in {args.scene} (its 'kind' key); skills move objects only."
+            )
     goal = load_goal(args.goal, scene, domain) if args.goal else None
     ok, after = report_execution(scene, plan, goal, domain)
     if args.out:

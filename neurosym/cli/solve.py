@@ -174,7 +174,8 @@ def remember(
     believed before them; a repeated command does not apply them twice.
     """
     memory = load_memory(args.memory) if os.path.exists(args.memory) else ObjectMemory()
-    executed = load_plan(args.executed, domain).steps if args.executed else ()
+    known = tuple(dict.fromkeys((*memory.entries, *scene.names)))  # what a step may name
+    executed = load_plan(args.executed, domain, known).steps if args.executed else ()
     if memory.already_took_in(executed, scene):
         print(f"{args.memory}: already holds this observation; not applied again", file=sys.stderr)
     else:

@@ -30,9 +30,8 @@ FORMAT = "neurosym-model"
 FORMAT_VERSION = 1
 #: Largest config.json read (bytes).
 MAX_CONFIG_BYTES = 1024 * 1024
-#: Largest model loaded: 100 times the shipped one, far beyond what plans on a CPU in time.
-MAX_PARAMETERS = 50_000_000
-MAX_WEIGHTS_BYTES = 4 * MAX_PARAMETERS + 16 * 1024 * 1024  # float32 and a header
+#: Largest weights file read: the largest model ModelConfig's bounds allow, in float32.
+MAX_WEIGHTS_BYTES = 512 * 1024 * 1024
 
 
 def save_checkpoint(
@@ -105,13 +104,6 @@ def load_model(
     weights = root / WEIGHTS_FILE
     if not weights.is_file():
         raise NeurosymError(f"{weights}: the checkpoint has no weights file.")
-    with torch.device("meta"):  # sizes only: nothing is allocated for a config that lies
-        parameters = sum(p.numel() for p in build_model(config).parameters())
-    if parameters > MAX_PARAMETERS:
-        raise NeurosymError(
-            f"{root / CONFIG_FILE}: describes a model of {parameters} parameters, over the cap "
-            f"of {MAX_PARAMETERS}."
-        )
     size = weights.stat().st_size
     if size > MAX_WEIGHTS_BYTES:
         raise NeurosymError(f"{weights}: {size} bytes, over the {MAX_WEIGHTS_BYTES}-byte cap.")

@@ -22,19 +22,20 @@ from neurosym.relations import RELATIONS
 ARCHITECTURES = ("erdt", "gnn")
 #: Accepted range of every size.  A config.json comes with a downloaded checkpoint, so a
 #: size is bounded before it is allocated: ``max_ids: 1e9`` would ask for an embedding of
-#: a billion rows.  The ranges are wide: the shipped model uses width 96, 2 layers.
+#: a billion rows.  At the largest sizes a model has about 10^8 parameters (400 MB), 150
+#: times the shipped one (width 96, 2 layers), far more than plans on a CPU in time.
 SIZE_BOUNDS: dict[str, tuple[int, int]] = {
     "points_per_segment": (8, 4096),
-    "max_ids": (2, 4096),
-    "width": (1, 2048),
-    "id_dim": (1, 1024),
-    "point_width": (1, 2048),
-    "heads": (1, 64),
-    "encoder_layers": (1, 32),
-    "dynamics_layers": (1, 32),
-    "ff_mult": (1, 16),
-    "decoder_hidden": (1, 4096),
-    "gnn_rounds": (1, 32),
+    "max_ids": (2, 1024),
+    "width": (1, 512),
+    "id_dim": (1, 256),
+    "point_width": (1, 512),
+    "heads": (1, 16),
+    "encoder_layers": (1, 8),
+    "dynamics_layers": (1, 8),
+    "ff_mult": (1, 4),
+    "decoder_hidden": (1, 1024),
+    "gnn_rounds": (1, 8),
 }
 
 

@@ -28,6 +28,10 @@ PLY_SIZES = {
 PLY_FORMATS = ("ascii", "binary_little_endian", "binary_big_endian")
 PCD_DATA = ("ascii", "binary", "binary_compressed")
 _COUNT = re.compile(r"[0-9]{1,12}\Z")
+#: Longest PLY header line and ASCII word accepted, within RPly's buffers (1024 and 256).
+PLY_MAX_LINE = 1000
+PLY_MAX_WORD = 250
+_LONG_WORD = re.compile(rb"[^ \t\r\n]{%d,}" % (PLY_MAX_WORD + 1))
 
 
 @dataclass(frozen=True)
@@ -79,9 +83,19 @@ def _data_lines(body: bytes) -> int:
     return body.count(b"\n") + (1 if body and not body.endswith(b"\n") else 0)
 
 
-def _check_ply(path: Path, data: bytes) -> CloudHeader:
+def _within_cap(path: Path, points: int, cap: int) -> None:
+    if points > cap:
+        raise _fail(path, f"the header declares {points} points, over the cap of {cap} per scene.")
+
+
+def _check_ply(path: Path, data: bytes, cap: int) -> CloudHeader:
     lines, size = _header(path, data, re.compile(rb"^end_header[ \t]*\r?\n", re.M), "PLY")
     body = data[size:]
+    # open3d's PLY library (RPly) reads lines and words into fixed buffers and overflows
+    # them (the process aborts) on a longer header line or ASCII word.
+    for number, line in enumerate(lines, start=1):
+        if len(line) > PLY_MAX_LINE:
+            raise _fail(path, f"header line {number} is over {PLY_MAX_LINE} characters long.")
     if lines[0].strip() != "ply":
         raise _fail(path, "a PLY file starts with the line 'ply'.")
     fmt = None
@@ -111,7 +125,15 @@ def _check_ply(path: Path, data: bytes) -> CloudHeader:
     vertex = next((e for e in elements if e.name == "vertex"), None)
     if vertex is None or not {"x", "y", "z"} <= vertex.properties:
         raise _fail(path, "the PLY header declares no 'vertex' element with x, y and z.")
+    _within_cap(path, vertex.count, cap)
     if fmt == "ascii":
+        long_word = _LONG_WORD.search(body)
+        if long_word:
+            raise _fail(
+                path,
+                f"the ASCII data hold a word of over {PLY_MAX_WORD} characters at byte "
+                f"{size + long_word.start()}; PLY numbers are short.",
+            )
         # Every row is a line with one number per property; a lie shows as too few lines.
         rows, lines_held = sum(e.count for e in elements), _data_lines(body)
         if lines_held < rows:
@@ -131,7 +153,7 @@ def _check_ply(path: Path, data: bytes) -> CloudHeader:
     return CloudHeader(vertex.count, size)
 
 
-def _check_pcd(path: Path, data: bytes) -> CloudHeader:
+def _check_pcd(path: Path, data: bytes, cap: int) -> CloudHeader:
     lines, size = _header(path, data, re.compile(rb"^DATA[^\n]*\n", re.M), "PCD")
     body = data[size:]
     fields: dict[str, list[str]] = {}
@@ -147,6 +169,7 @@ def _check_pcd(path: Path, data: bytes) -> CloudHeader:
     if len(sizes) != len(names) or len(counts) != len(names):
         raise _fail(path, "the PCD header's SIZE and COUNT need one entry per FIELDS entry.")
     points = _count(path, (fields.get("POINTS") or ["?"])[0], "POINTS")
+    _within_cap(path, points, cap)
     width = _count(path, (fields.get("WIDTH") or [str(points)])[0], "WIDTH")
     height = _count(path, (fields.get("HEIGHT") or ["1"])[0], "HEIGHT")
     if width * height != points:
@@ -190,9 +213,4 @@ def check_cloud_header(path: Path, cap: int) -> CloudHeader:
     except OSError as exc:
         raise _fail(path, f"cannot read the file ({exc.strerror}).") from None
     check = _check_ply if path.suffix.lower() == ".ply" else _check_pcd
-    header = check(path, data)
-    if header.points > cap:
-        raise _fail(
-            path, f"the header declares {header.points} points, over the cap of {cap} per scene."
-        )
-    return header
+    return check(path, data, cap)

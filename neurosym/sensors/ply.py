@@ -27,6 +27,8 @@ from neurosym.sensors.rgbd import MAX_TEXT_BYTES
 
 CLOUD_SUFFIXES = (".ply", ".pcd")
 KINDS_FILE = "kinds.json"
+#: Largest coordinate accepted (metres); anything beyond is a unit or parsing error.
+MAX_COORDINATE = 1e6
 
 
 def _read_cloud(path: Path, declared: int) -> tuple[np.ndarray, np.ndarray | None]:
@@ -54,6 +56,11 @@ def _read_cloud(path: Path, declared: int) -> tuple[np.ndarray, np.ndarray | Non
         raise SensorError(
             f"{path}: holds no points with finite coordinates; every segment file needs at "
             "least one point."
+        )
+    if np.abs(points[finite]).max() > MAX_COORDINATE:
+        raise SensorError(
+            f"{path}: holds a coordinate beyond {MAX_COORDINATE:g} m; points are in metres in "
+            "the world frame."
         )
     colours = None
     if cloud.has_colors():

@@ -1,0 +1,8 @@
+"""The fuzz tests import their shared helpers from ``fuzzkit`` beside them."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
