@@ -17,6 +17,7 @@ from neurosym.lang.domain import Domain, Skill
 from neurosym.lang.formula import Atom, Formula, Not, Quantified, Var
 from neurosym.lang.goal import Goal
 from neurosym.planner.containers import frames
+from neurosym.relations import RELATIONS, relation_tensor
 from neurosym.scene import Scene
 
 
@@ -35,6 +36,41 @@ def _variables(formula: Formula) -> set[str]:
     return set().union(*(_variables(p) for p in formula.parts))
 
 
+#: Predicates that say where an object goes: placing it elsewhere does not serve them.
+PLACEMENTS = ("on", "inside")
+
+
+def _stacked(scene: Scene) -> set[int]:
+    """Objects that rest on another object in the observation: they may have to make way."""
+    movable = scene.movable()
+    if movable is None:
+        return set(range(scene.num_segments))  # unknown: restrict nothing
+    rel = relation_tensor(scene.boxes())
+    on = rel[:, :, RELATIONS.index("above")] & rel[:, :, RELATIONS.index("contact")]
+    return {int(o) for o in np.flatnonzero((on & movable[None, :]).any(axis=1))}
+
+
+def _destinations(goal: Goal, stacked: set[int]) -> dict[int, list[int]]:
+    """Objects whose only goal is where they go, with the supports the goal names.
+
+    An object the goal mentions only as ``on(o, s)`` / ``inside(o, s)`` (in
+    positive literals, as the first argument) is placed only onto those ``s``;
+    every other object (a reference of a relation, one in a negated literal,
+    one stacked on another object, which may have to make way first) may go
+    onto any support.
+    """
+    named: dict[int, set[int]] = {}
+    free: set[int] = set(stacked)
+    for lit in goal.literals:
+        for position, a in enumerate(lit.args):
+            placing = lit.positive and position == 0 and lit.predicate in PLACEMENTS
+            if placing and len(lit.args) == 2:
+                named.setdefault(a, set()).add(lit.args[1])
+            else:
+                free.add(a)
+    return {o: sorted(s) for o, s in named.items() if o not in free}
+
+
 class ChoiceGenerator:
     """Enumerates the allowed choices at a predicted state, caching grounded preconditions."""
 
@@ -49,6 +85,7 @@ class ChoiceGenerator:
         # An object carries another only where the goal relates the two: a stack on
         # a can the goal does not ask for is a fragile detour, not a plan.
         self.goal_pairs = {lit.args for lit in goal.literals if len(lit.args) == 2}
+        self.destinations = _destinations(goal, _stacked(scene))
 
     def _role(self, skill: Skill, role: str):
         return next((a for a in skill.arguments if a.role == role), None)
@@ -73,8 +110,10 @@ class ChoiceGenerator:
                 out += [
                     Choice(skill_name, t, s)
                     for t in targets
-                    for s in supports
-                    if s != t and (movable_probs[s] < BELIEF or (t, s) in self.goal_pairs)
+                    for s in self.destinations.get(t, supports)
+                    if s in supports
+                    and s != t
+                    and (movable_probs[s] < BELIEF or (t, s) in self.goal_pairs)
                 ]
         return out
 
