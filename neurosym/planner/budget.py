@@ -55,13 +55,13 @@ def resolve_budget(
     return Budget(d, n, float(t))
 
 
-#: What stopped a search that found no plan.
-REASONS = ("time", "nodes", "depth", "exhausted")
-
-
 @dataclass(frozen=True)
 class Exhausted:
-    """Which limit a search that found no plan hit, with how far it got."""
+    """Which limit a search that found no plan hit, with how far it got.
+
+    ``reason`` is ``time``, ``nodes``, ``depth`` (every open node at the depth
+    limit) or ``exhausted`` (no open node left at all).
+    """
 
     reason: str
     budget: Budget

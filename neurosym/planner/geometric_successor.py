@@ -70,10 +70,6 @@ class GeometricSuccessor:
             self._relate(pred)
             return pred
 
-    def geometry(self, skill: str) -> SkillGeometry | None:
-        """The skill's geometry, or None for a skill left to the model alone."""
-        return self.skills.get(skill)
-
     def propose(
         self,
         pred: Prediction,
