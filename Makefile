@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-slow bench bench-planning model lint clean
+.PHONY: setup demo test test-slow fuzz bench bench-planning model lint clean
 
 setup: $(STAMP)
 
@@ -34,6 +34,10 @@ test: setup
 
 test-slow: setup
 	$(BIN)/pytest -q -m slow
+
+# The fuzz tests with fifty times the examples `make test` runs (profiles in tests/conftest.py).
+fuzz: setup
+	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q tests/fuzz tests/test_scene_fuzz.py
 
 bench: setup
 	$(BIN)/python benchmarks/skill_tracking.py

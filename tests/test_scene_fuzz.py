@@ -33,7 +33,7 @@ def _valid_npz(compressed: bool) -> bytes:
 SEEDS = {"compressed": _valid_npz(True), "stored": _valid_npz(False)}
 _DIR = tempfile.TemporaryDirectory(prefix="neurosym-fuzz-")
 FUZZ = settings(
-    max_examples=100,
+    max_examples=max(100, settings().max_examples),  # `make fuzz` raises it (tests/conftest.py)
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )

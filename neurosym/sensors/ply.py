@@ -64,8 +64,8 @@ def _read_cloud(path: Path, declared: int) -> tuple[np.ndarray, np.ndarray | Non
         )
     colours = None
     if cloud.has_colors():
-        colours = np.clip(np.rint(np.asarray(cloud.colors)[finite] * 255.0), 0, 255)
-        colours = colours.astype(np.uint8)
+        unit = np.clip(np.nan_to_num(np.asarray(cloud.colors)[finite]), 0.0, 1.0)
+        colours = np.rint(unit * 255.0).astype(np.uint8)
     return points[finite], colours
 
 
