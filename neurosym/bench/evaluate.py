@@ -42,9 +42,9 @@ from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor, SuccessorStats
 from neurosym.planner.threads import use_planning_threads
 from neurosym.scene import Scene, load_scene
-from neurosym.sim.execute import SIM_SKILLS, execute_plan, goal_achieved
+from neurosym.sim.execute import execute_plan, goal_achieved
 from neurosym.sim.labels import Labels
-from neurosym.sim.proposals import Proposal
+from neurosym.sim.proposals import execute_step
 from neurosym.sim.scenes import observe, world_from_scene
 from neurosym.sim.skills import SkillResult
 
@@ -278,8 +278,7 @@ def _closed_loop(
             if t == config.step_budget:
                 break
             step, rest = steps[0], steps[1:]
-            params = tuple(step.params[n] for n in SIM_SKILLS[step.skill])
-            result = Proposal(step.skill, step.object, params, step.support).execute(world)
+            result = execute_step(world, step)
             tally.executed.append(_step_record(step, result))
             tally.steps_executed += 1
             last_ok = result.ok

@@ -37,7 +37,7 @@ from neurosym.plan import PlanStep
 from neurosym.planner.successor import Successor
 from neurosym.sim.executor import SimExecutor
 from neurosym.sim.labels import Labels
-from neurosym.sim.proposals import Proposal, occluding_place, occluding_push, random_skill
+from neurosym.sim.proposals import execute_step, occluding_place, occluding_push, random_skill
 from neurosym.sim.scenes import generate_world, observe
 from neurosym.sim.world import World
 
@@ -75,13 +75,6 @@ class OcclusionTask:
         recipe["witness"] = [step.as_json() for step in self.witness]
         text = json.dumps(recipe, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def proposal_step(proposal: Proposal, domain: Domain) -> PlanStep:
-    """A simulator proposal as the plan step that executes it."""
-    names = domain.skills[proposal.skill].param_names
-    params = dict(zip(names, (float(v) for v in proposal.params), strict=True))
-    return PlanStep(proposal.skill, proposal.object, params, proposal.support)
 
 
 def _goal(labels: Labels, hidden: str, category: str, rng: np.random.Generator) -> str | None:
@@ -127,9 +120,9 @@ def _draw_witness(
             proposal = random_skill(world, rng)
             if proposal is None:
                 return None
-        if not proposal.execute(world).ok:
+        if not execute_step(world, proposal).ok:
             return None
-        steps.append(proposal_step(proposal, domain))
+        steps.append(proposal)
     _, labels = observe(world)
     if hidden is None or labels.visible[labels.names.index(hidden)]:
         return None

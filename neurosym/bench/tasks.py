@@ -58,7 +58,7 @@ from neurosym.sim.execute import execute_plan, goal_achieved
 from neurosym.sim.furniture import FAMILIES
 from neurosym.sim.labels import Labels
 from neurosym.sim.placement import free_spot
-from neurosym.sim.proposals import Proposal, random_skill
+from neurosym.sim.proposals import execute_step, random_skill, skill_step
 from neurosym.sim.scenes import NUM_OBJECTS, generate_world, observe, world_from_scene
 from neurosym.sim.world import World
 
@@ -287,12 +287,12 @@ class _Draft:
     """
 
     scene: Scene
-    steps: list[Proposal]
+    steps: list[PlanStep]
     tables: list[dict[str, np.ndarray]]
     views: list[dict[str, np.ndarray]]
     labels: list[Labels]
 
-    def extended(self, step: Proposal, view: Scene, labels: Labels) -> _Draft:
+    def extended(self, step: PlanStep, view: Scene, labels: Labels) -> _Draft:
         return _Draft(
             self.scene,
             [*self.steps, step],
@@ -302,19 +302,21 @@ class _Draft:
         )
 
 
-def _replay(scene: Scene, steps: list[Proposal]) -> World:
+def _replay(scene: Scene, steps: list[PlanStep]) -> World:
     """The world of ``scene`` with ``steps`` executed: exactly what a replay will see."""
     world = world_from_scene(scene)
     for step in steps:
-        if not step.execute(world).ok:
+        if not execute_step(world, step).ok:
             world.close()
             raise _Rejected("an accepted step failed when replayed")
     return world
 
 
-def _in_bounds(proposal: Proposal, domain: Domain) -> bool:
-    low, high = domain.skills[proposal.skill].bounds
-    return bool(np.all(np.asarray(proposal.params) >= low) and np.all(proposal.params <= high))
+def _in_bounds(step: PlanStep, domain: Domain) -> bool:
+    skill = domain.skills[step.skill]
+    low, high = skill.bounds
+    values = np.array([step.params[n] for n in skill.param_names])
+    return bool(np.all(values >= low) and np.all(values <= high))
 
 
 def _witness_step(
@@ -346,7 +348,7 @@ def _witness_step(
             < BELIEF
         ):
             continue
-        if proposal.execute(world).ok:
+        if execute_step(world, proposal).ok:
             grown = draft.extended(proposal, *observe(world))
             moved = [names.index(s.object) for s in grown.steps]
             if all(_achieved_by(grown, j + 1, o, others) for j, o in enumerate(moved)) and (
@@ -375,7 +377,7 @@ def _on_shared_support(draft: _Draft, others: list[int]) -> bool:
 
 def _propose(
     world: World, draft: _Draft, rng: np.random.Generator, family: str, eligible: set[str]
-) -> Proposal | None:
+) -> PlanStep | None:
     """A random skill; for ``one_support``, a placement onto the first step's support."""
     if family == "mixed":
         return random_skill(world, rng)
@@ -383,7 +385,7 @@ def _propose(
     pool = sorted(eligible)
     name = pool[int(rng.integers(len(pool)))]
     spot = free_spot(world, name, rng, on=support)
-    return None if spot is None else Proposal("pick_place", name, spot.xyz, spot.support)
+    return None if spot is None else skill_step("pick_place", name, spot.xyz, spot.support)
 
 
 def _goal_text(task_id: str, k: int, env: str, literals: list[str]) -> str:
@@ -397,7 +399,7 @@ def _attempt(
     settings: TaskSettings,
     rng: np.random.Generator,
     domain: Domain,
-) -> tuple[Scene, list[Proposal], list[_Candidate], list[Labels], int]:
+) -> tuple[Scene, list[PlanStep], list[_Candidate], list[Labels], int]:
     """One world seed: the scene, witness, chosen literals, states and seed, or _Rejected."""
     world_seed = int(rng.integers(2**31 - 1))
     count = int(rng.integers(max(k, NUM_OBJECTS[0]), max(k, NUM_OBJECTS[1]) + 1))
@@ -443,12 +445,8 @@ def _literal_text(c: _Candidate, names: tuple[str, ...]) -> str:
     return f"{c.predicate}({names[c.obj]}, {names[c.other]})"
 
 
-def _witness_plan(goal: str, steps: list[Proposal], domain: Domain) -> Plan:
-    out = []
-    for s in steps:
-        keys = domain.skills[s.skill].param_names
-        out.append(PlanStep(s.skill, s.object, dict(zip(keys, s.params, strict=True)), s.support))
-    return Plan(goal, True, tuple(out), {"source": "witness"})
+def _witness_plan(goal: str, steps: list[PlanStep]) -> Plan:
+    return Plan(goal, True, tuple(steps), {"source": "witness"})
 
 
 def _check_states(goal: Goal, domain: Domain, labels: list[Labels]) -> None:
@@ -503,7 +501,7 @@ def make_task(settings: TaskSettings, slot: Slot) -> tuple[Task, dict[str, bytes
             _check_states(goal, domain, labels)
             save_scene(scene, tmp / "scene.npz")
             write_text(tmp / "goal.g", text)
-            save_plan(_witness_plan(" and ".join(literals), steps, domain), tmp / "witness.json")
+            save_plan(_witness_plan(" and ".join(literals), steps), tmp / "witness.json")
             if not _replays(tmp, domain):
                 why = "the witness did not replay"
                 reasons[why] = reasons.get(why, 0) + 1

@@ -10,8 +10,8 @@ Modules: ``engine`` (the quiet pybullet import), ``world`` (client, bodies,
 exact boxes, settling), ``furniture`` (environment families), ``objects``
 (object library and splits), ``camera`` (rendering, deprojection), ``state``
 (the ``sim`` record), ``placement`` (free spots), ``labels``, ``skills``,
-``proposals`` (random and occluding skill proposals), ``scenes`` (episodes and
-scenes).
+``proposals`` (random and occluding skill proposals, as plan steps, and
+``execute_step``, which runs a plan step), ``scenes`` (episodes and scenes).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from neurosym.sim.camera import CameraSpec, Observation, render
 from neurosym.sim.labels import MIN_VISIBLE_POINTS, Labels, compute_labels, newly_hidden
 from neurosym.sim.placement import Spot, free_spot
 from neurosym.sim.proposals import (
-    Proposal,
+    execute_step,
     occluding_place,
     occluding_push,
     random_pick_place,
@@ -38,12 +38,12 @@ __all__ = [
     "CameraSpec",
     "Labels",
     "Observation",
-    "Proposal",
     "SimState",
     "SkillResult",
     "Spot",
     "World",
     "compute_labels",
+    "execute_step",
     "free_spot",
     "generate_world",
     "newly_hidden",

@@ -29,6 +29,7 @@ from neurosym.atomic import write_text
 from neurosym.engines import Engine, Processes
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, default_domain
+from neurosym.plan import PlanStep
 from neurosym.relations import RELATIONS, support_under
 from neurosym.scene import atomic_savez, sample_points
 from neurosym.sim.camera import camera_range
@@ -36,7 +37,12 @@ from neurosym.sim.furniture import FAMILIES, ORIGINAL_FAMILIES
 from neurosym.sim.labels import Labels, newly_hidden
 from neurosym.sim.noise import SensorNoise
 from neurosym.sim.objects import LIBRARIES
-from neurosym.sim.proposals import Proposal, occluding_place, occluding_push, random_skill
+from neurosym.sim.proposals import (
+    execute_step,
+    occluding_place,
+    occluding_push,
+    random_skill,
+)
 from neurosym.sim.scenes import generate_world, observe
 from neurosym.sim.world import World
 
@@ -91,17 +97,18 @@ class CollectSettings:
 
 def _uniform_proposal(
     world: World, domain: Domain, rng: np.random.Generator, push_rate: float
-) -> Proposal:
+) -> PlanStep:
     objects = world.objects()
     name = objects[int(rng.integers(len(objects)))].name
     skill = domain.skills["push" if rng.random() < push_rate else "pick_place"]
     low, high = skill.bounds
-    return Proposal(skill.name, name, tuple(float(v) for v in rng.uniform(low, high)))
+    values = (float(v) for v in rng.uniform(low, high))
+    return PlanStep(skill.name, name, dict(zip(skill.param_names, values, strict=True)))
 
 
 def _propose(
     world: World, domain: Domain, rng: np.random.Generator, s: CollectSettings
-) -> tuple[Proposal, bool]:
+) -> tuple[PlanStep, bool]:
     """The next skill, and whether it was meant to hide an object."""
     u = rng.random()
     if u < s.occlusion_rate:
@@ -197,15 +204,16 @@ def collect_episode(
         for t in range(k):
             proposal, _ = _propose(world, domain, rng, settings)
             target = scene.names.index(proposal.object)
-            params = np.asarray(proposal.params, np.float32)
+            values = [proposal.params[n] for n in domain.skills[proposal.skill].param_names]
+            params = np.asarray(values, np.float32)
             if proposal.skill == "pick_place":
                 support = (
                     scene.names.index(proposal.support)
                     if proposal.support
-                    else support_under(labels.boxes.lo, labels.boxes.hi, target, *proposal.params)
+                    else support_under(labels.boxes.lo, labels.boxes.hi, target, *values)
                 )
                 out["support"][t] = support
-            result = proposal.execute(world)
+            result = execute_step(world, proposal)
             after_scene, after = observe(world, noise, noise_rng)
             out["skill"][t] = skills.index(proposal.skill)
             out["target"][t] = target

@@ -20,12 +20,9 @@ from neurosym.relations import RELATIONS
 from neurosym.scene import Scene
 from neurosym.sim.errors import SkillError
 from neurosym.sim.labels import Labels
-from neurosym.sim.proposals import Proposal
+from neurosym.sim.proposals import SIM_SKILLS, execute_step
 from neurosym.sim.scenes import observe, world_from_scene
 from neurosym.sim.skills import SkillResult
-
-#: The skills the simulator executes and their parameters, in call order.
-SIM_SKILLS = {"pick_place": ("x", "y", "z"), "push": ("dx", "dy")}
 
 
 @dataclass(frozen=True)
@@ -48,8 +45,8 @@ class Execution:
         return gained, lost
 
 
-def step_proposal(step: PlanStep, k: int = 1) -> Proposal:
-    """The simulator call for plan step ``k`` (1-based, for messages), parameters taken by name.
+def check_step(step: PlanStep, k: int = 1) -> None:
+    """Refuse plan step ``k`` (1-based, for messages) if the simulator cannot run it.
 
     A step's ``params`` dict may list its keys in any order; a skill the simulator
     lacks or other parameter names are a NeurosymError naming the step.
@@ -65,18 +62,18 @@ def step_proposal(step: PlanStep, k: int = 1) -> Proposal:
             f"step {k}: {step.skill} needs params {{{', '.join(names)}}}, "
             f"got {{{', '.join(step.params)}}}."
         )
-    return Proposal(step.skill, step.object, tuple(step.params[n] for n in names), step.support)
 
 
 def execute_plan(scene: Scene, plan: Plan, stop_on_failure: bool = True) -> Execution:
     """Rebuild the scene's world, run the plan's steps, observe the result."""
-    proposals = [step_proposal(step, k) for k, step in enumerate(plan.steps, 1)]
+    for k, step in enumerate(plan.steps, 1):
+        check_step(step, k)
     with world_from_scene(scene) as world:
-        for k, proposal in enumerate(proposals, 1):  # unknown names fail before anything runs
+        for k, step in enumerate(plan.steps, 1):  # unknown names fail before anything runs
             try:
-                if proposal.support is not None:
-                    world.body(proposal.support)
-                body = world.body(proposal.object)
+                if step.support is not None:
+                    world.body(step.support)
+                body = world.body(step.object)
             except SkillError as exc:
                 raise NeurosymError(f"step {k}: {exc}") from None
             if body.kind != "object":
@@ -86,9 +83,9 @@ def execute_plan(scene: Scene, plan: Plan, stop_on_failure: bool = True) -> Exec
                 )
         _, before = observe(world)
         results = []
-        for k, proposal in enumerate(proposals, 1):
+        for k, step in enumerate(plan.steps, 1):
             try:
-                result = proposal.execute(world)
+                result = execute_step(world, step)
             except SkillError as exc:
                 raise NeurosymError(f"step {k}: {exc}") from None
             results.append(result)

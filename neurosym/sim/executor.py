@@ -15,9 +15,10 @@ from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.plan import PlanStep, StepOutcome
 from neurosym.scene import Scene
-from neurosym.sim.execute import SIM_SKILLS, goal_achieved
+from neurosym.sim.errors import SkillError
+from neurosym.sim.execute import goal_achieved
 from neurosym.sim.labels import Labels
-from neurosym.sim.proposals import Proposal
+from neurosym.sim.proposals import execute_step
 from neurosym.sim.scenes import observe, world_from_scene
 from neurosym.sim.world import World
 
@@ -39,16 +40,10 @@ class SimExecutor:
         return scene
 
     def execute(self, step: PlanStep) -> StepOutcome:
-        names = SIM_SKILLS.get(step.skill)
-        if names is None or set(names) != set(step.params):
-            raise NeurosymError(
-                f"the simulator cannot execute {step.skill}({step.object}) with parameters "
-                f"{', '.join(step.params)}; it knows "
-                + "; ".join(f"{k}({', '.join(v)})" for k, v in SIM_SKILLS.items())
-                + "."
-            )
-        params = tuple(step.params[n] for n in names)
-        result = Proposal(step.skill, step.object, params, step.support).execute(self.world)
+        try:
+            result = execute_step(self.world, step)
+        except SkillError as exc:
+            raise NeurosymError(str(exc)) from None
         return StepOutcome(result.ok, result.reason)
 
     def goal_holds(self, goal: Goal, domain: Domain) -> bool:

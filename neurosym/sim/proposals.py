@@ -12,10 +12,11 @@ on the next observation is the ground truth.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
+from neurosym.plan import PlanStep
+from neurosym.sim.errors import SkillError
 from neurosym.sim.placement import CLEARANCE, collides, free_spot, probe
 from neurosym.sim.skills import SkillResult, pick_place, push, push_has_room
 from neurosym.sim.world import World
@@ -26,41 +27,49 @@ PUSH_LENGTH = (0.03, 0.15)
 MAX_OCCLUDING_PUSH = 0.25
 
 
-@dataclass(frozen=True)
-class Proposal:
-    """One skill call: ``pick_place`` with (x, y, z) or ``push`` with (dx, dy).
+#: The skills the simulator executes and their parameters, in call order.
+SIM_SKILLS = {"pick_place": ("x", "y", "z"), "push": ("dx", "dy")}
 
-    ``support`` names the part a pick-and-place target lies on or in.
+
+def skill_step(
+    skill: str, name: str, values: tuple[float, ...], support: str | None = None
+) -> PlanStep:
+    """A skill call of the simulator's as a plan step: its parameters named in call order."""
+    params = dict(zip(SIM_SKILLS[skill], (float(v) for v in values), strict=True))
+    return PlanStep(skill, name, params, support)
+
+
+def execute_step(world: World, step: PlanStep) -> SkillResult:
+    """Run one plan step in the world, parameters taken by name.
+
+    A skill the simulator lacks, or other parameter names, is a SkillError
+    naming the step's call and what the simulator knows.
     """
-
-    skill: str
-    object: str
-    params: tuple[float, ...]
-    support: str | None = None
-
-    def execute(self, world: World) -> SkillResult:
-        if self.skill == "pick_place":
-            return pick_place(world, self.object, *self.params)
-        return push(world, self.object, *self.params)
-
-    def as_dict(self) -> dict:
-        keys = ("x", "y", "z") if self.skill == "pick_place" else ("dx", "dy")
-        params = dict(zip(keys, self.params, strict=True))
-        return {"skill": self.skill, "object": self.object, "params": params}
+    names = SIM_SKILLS.get(step.skill)
+    if names is None or set(names) != set(step.params):
+        known = "; ".join(f"{k}({', '.join(v)})" for k, v in SIM_SKILLS.items())
+        raise SkillError(
+            f"the simulator cannot execute {step.skill}({step.object}) with parameters "
+            f"({', '.join(step.params)}); it knows {known}."
+        )
+    values = [step.params[n] for n in names]
+    if step.skill == "pick_place":
+        return pick_place(world, step.object, *values)
+    return push(world, step.object, *values)
 
 
-def random_pick_place(world: World, rng: np.random.Generator, tries: int = 4) -> Proposal | None:
+def random_pick_place(world: World, rng: np.random.Generator, tries: int = 4) -> PlanStep | None:
     """Move a random object to a random free spot on any surface that fits it."""
     objects = world.objects()
     for _ in range(tries):
         name = objects[int(rng.integers(len(objects)))].name
         spot = free_spot(world, name, rng)
         if spot is not None:
-            return Proposal("pick_place", name, spot.xyz, spot.support)
+            return skill_step("pick_place", name, spot.xyz, spot.support)
     return None
 
 
-def random_push(world: World, rng: np.random.Generator, tries: int = 8) -> Proposal | None:
+def random_push(world: World, rng: np.random.Generator, tries: int = 8) -> PlanStep | None:
     """Push a random object in a random direction where the pusher has room."""
     objects = world.objects()
     for _ in range(tries):
@@ -69,11 +78,11 @@ def random_push(world: World, rng: np.random.Generator, tries: int = 8) -> Propo
         length = rng.uniform(*PUSH_LENGTH)
         dx, dy = length * math.cos(angle), length * math.sin(angle)
         if push_has_room(world, name, dx, dy):
-            return Proposal("push", name, (float(dx), float(dy)))
+            return skill_step("push", name, (dx, dy))
     return None
 
 
-def random_skill(world: World, rng: np.random.Generator, p_push: float = 0.5) -> Proposal | None:
+def random_skill(world: World, rng: np.random.Generator, p_push: float = 0.5) -> PlanStep | None:
     first, second = (random_push, random_pick_place)
     if rng.random() >= p_push:
         first, second = second, first
@@ -115,7 +124,7 @@ def path_clear(world: World, name: str, d: np.ndarray, step: float = 0.02) -> bo
     return True
 
 
-def occluding_push(world: World, rng: np.random.Generator, tries: int = 24) -> Proposal | None:
+def occluding_push(world: World, rng: np.random.Generator, tries: int = 24) -> PlanStep | None:
     """A push predicted to hide an object behind another or under a shelf layer.
 
     Candidates aim an object at the far side (from the camera) of a taller
@@ -150,11 +159,11 @@ def occluding_push(world: World, rng: np.random.Generator, tries: int = 24) -> P
             and push_has_room(world, obj.name, float(d[0]), float(d[1]))
             and path_clear(world, obj.name, d)
         ):
-            return Proposal("push", obj.name, (float(d[0]), float(d[1])))
+            return skill_step("push", obj.name, (d[0], d[1]))
     return None
 
 
-def occluding_place(world: World, rng: np.random.Generator, tries: int = 24) -> Proposal | None:
+def occluding_place(world: World, rng: np.random.Generator, tries: int = 24) -> PlanStep | None:
     """A pick-and-place to a free spot predicted to be hidden (a drawer's back, under a layer)."""
     objects = world.objects()
     for _ in range(tries):
@@ -168,5 +177,5 @@ def occluding_place(world: World, rng: np.random.Generator, tries: int = 24) -> 
         half = (hi - lo) / 2.0
         new_lo = np.array([spot.x - half[0], spot.y - half[1], spot.z])
         if predicted_hidden(world, obj.name, new_lo, new_lo + 2 * half):
-            return Proposal("pick_place", obj.name, spot.xyz, spot.support)
+            return skill_step("pick_place", obj.name, spot.xyz, spot.support)
     return None

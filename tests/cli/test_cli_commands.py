@@ -318,7 +318,9 @@ def test_dataset_stats_text_and_json(dataset: Path) -> None:
     stats = json.loads(raw.stdout)
     assert stats["episodes"] == 3 and stats["transitions"] == 6
     assert sum(v["steps"] for v in stats["per_skill"].values()) == 6
-    assert {e: v["episodes"] for e, v in stats["per_env"].items()} == dict.fromkeys(FAMILIES, 1)
+    # The manifest names every family the environment index may take; three were drawn.
+    drawn = {e: v["episodes"] for e, v in stats["per_env"].items() if v["episodes"]}
+    assert drawn == dict.fromkeys(FAMILIES, 1)
 
 
 @pytest.mark.slow  # 8 s on a quiet 2-core machine, over 20 s on a busy one

@@ -10,6 +10,7 @@ from neurosym.sim.camera import CameraSpec, render
 from neurosym.sim.labels import compute_labels, newly_hidden
 from neurosym.sim.proposals import (
     PUSH_LENGTH,
+    execute_step,
     occluding_place,
     occluding_push,
     predicted_hidden,
@@ -30,16 +31,16 @@ def test_random_proposals_are_executable(family: str) -> None:
     with generate_world(family, 21) as world:
         pushed = random_push(world, rng)
         assert pushed is not None and pushed.skill == "push"
-        length = float(np.hypot(*pushed.params))
+        length = float(np.hypot(pushed.params["dx"], pushed.params["dy"]))
         assert PUSH_LENGTH[0] - 1e-9 <= length <= PUSH_LENGTH[1] + 1e-9
-        assert push_has_room(world, pushed.object, *pushed.params)
+        assert push_has_room(world, pushed.object, pushed.params["dx"], pushed.params["dy"])
         placed = random_pick_place(world, rng)
         assert placed is not None and placed.support in world.names
         assert world.body(placed.support).kind == "environment"
-        result = placed.execute(world)
+        result = execute_step(world, placed)
         assert result.skill == "pick_place" and result.object == placed.object
         assert random_skill(world, rng) is not None
-        assert set(placed.as_dict()["params"]) == {"x", "y", "z"}
+        assert set(placed.params) == {"x", "y", "z"}
 
 
 def walled_table(world: World) -> None:
@@ -62,7 +63,7 @@ def test_occluding_place_hides_the_object(table_world: World) -> None:
     before = compute_labels(table_world, render(table_world))
     proposal = occluding_place(table_world, np.random.default_rng(0), tries=64)
     assert proposal is not None and proposal.object == "pebble"
-    result = proposal.execute(table_world)
+    result = execute_step(table_world, proposal)
     after = compute_labels(table_world, render(table_world))
     assert result.ok and "pebble" in newly_hidden(before, after)
 
@@ -77,6 +78,6 @@ def test_occluding_push_hides_the_object(table_world: World) -> None:
     before = compute_labels(table_world, render(table_world))
     proposal = occluding_push(table_world, np.random.default_rng(0), tries=64)
     assert proposal is not None and proposal.object == "pebble"
-    proposal.execute(table_world)
+    execute_step(table_world, proposal)
     after = compute_labels(table_world, render(table_world))
     assert "pebble" in newly_hidden(before, after)

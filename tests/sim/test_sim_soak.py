@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from neurosym.sim.labels import compute_labels
-from neurosym.sim.proposals import occluding_place, occluding_push, random_skill
+from neurosym.sim.proposals import execute_step, occluding_place, occluding_push, random_skill
 from neurosym.sim.scenes import generate_world, observe, scene_from_world
 from neurosym.sim.skills import SKILL_TIME_LIMIT
 
@@ -22,7 +22,7 @@ def test_many_random_and_occluding_skills(family: str) -> None:
                 proposal = propose(world, rng)
                 if proposal is None:
                     continue
-                result = proposal.execute(world)
+                result = execute_step(world, proposal)
                 assert result.seconds < SKILL_TIME_LIMIT + 0.5
                 if result.ok:
                     assert np.all(np.isfinite(result.achieved))
