@@ -13,32 +13,20 @@ import time
 
 import numpy as np
 
-from neurosym.lang.domain import Domain
-from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.budget import Exhausted
 from neurosym.planner.choices import Choice
-from neurosym.planner.geometric_successor import GeometricSuccessor
 from neurosym.planner.scoring import score_prediction
-from neurosym.planner.search import Clock, Planner, SearchConfig, SearchResult
+from neurosym.planner.search import Clock, Planner, SearchResult
 from neurosym.planner.successor import Prediction
 from neurosym.planner.tree import Node
-from neurosym.scene import Scene
 
 
 class _Baseline(Planner):
     """What the baselines share: tree bookkeeping, scoring and the result."""
 
-    def __init__(
-        self,
-        successor: GeometricSuccessor,
-        scene: Scene,
-        goal: Goal,
-        domain: Domain,
-        config: SearchConfig,
-    ) -> None:
-        super().__init__(successor, scene, goal, domain, config)
-        self.evaluated = 0
+    #: Successor states evaluated so far (an instance's own count once it adds to it).
+    evaluated: int = 0
 
     def _score(self, pred):
         return score_prediction(self.goal, self.domain, pred, self.config.threshold)
