@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import itertools
 import json
 import os
 import platform
@@ -72,9 +73,8 @@ def tiled(points: int, out: Path) -> Path:
 
     scene = load_scene(TABLE / "scene.npz")
     reps = -(-points // len(scene.points))
-    shift = np.repeat(np.arange(reps, dtype=np.float32) * 0.001, len(scene.points))
-    pts = np.tile(scene.points, (reps, 1))
-    pts[:, 0] += shift
+    pts = np.tile(scene.points, (reps, 1))  # copies jittered by 1 mm: the same geometry
+    pts += np.random.default_rng(0).normal(0.0, 0.001, pts.shape).astype(np.float32)
     rgb = np.tile(scene.rgb, (reps, 1))[:points] if scene.rgb is not None else None
     big = Scene(pts[:points], np.tile(scene.segment, reps)[:points], scene.names, rgb,
                 scene.kind, scene.types, scene.extra)  # fmt: skip
@@ -264,17 +264,23 @@ def run_time_limit(work: Path, quick: bool) -> None:
     print("| scene | T | exit | wall s | T + 2.5 | stats.seconds | 1.1 T | startup_seconds | "
           "wall - startup |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for limit in (1.0,) if quick else (1.0, 5.0):
-        for label, scene in (("table (baseline)", TABLE / "scene.npz"), ("table x 2M points", big)):
-            out = work / "plan.json"
-            out.unlink(missing_ok=True)
-            status, err, wall = neurosym("solve", scene, TABLE / "goal.g", "--time-limit",
-                                         limit, "--out", out)  # fmt: skip
-            stats = json.loads(out.read_text())["stats"] if out.exists() else {}
-            seconds, startup = stats.get("seconds", float("nan")), stats.get("startup_seconds")
-            rest = wall - startup if startup is not None else float("nan")
-            print(f"| {label} | {limit:g} | {status} | {wall:.2f} | {limit + 2.5:g} | "
-                  f"{seconds:.2f} | {1.1 * limit:.2f} | {startup} | {rest:.2f} |")  # fmt: skip
+    hard = work / "stack.g"  # no plan within any of these budgets: the time limit binds
+    hard.write_text("on(pink_can, yellow_can)\non(yellow_can, white_can)\n")
+    runs = [(TABLE / "goal.g", "goal.g"), (hard, "stacking goal")]
+    scenes = (("table (baseline)", TABLE / "scene.npz"), ("table x 2M points", big))
+    for limit, (goal, goal_label), (label, scene) in itertools.product(
+        (1.0,) if quick else (1.0, 5.0), runs, scenes
+    ):
+        out = work / "plan.json"
+        out.unlink(missing_ok=True)
+        status, err, wall = neurosym("solve", scene, goal, "--time-limit", limit,
+                                     "--max-nodes", 10**6, "--out", out)  # fmt: skip
+        label = f"{label}, {goal_label}"
+        stats = json.loads(out.read_text())["stats"] if out.exists() else {}
+        seconds, startup = stats.get("seconds", float("nan")), stats.get("startup_seconds")
+        rest = wall - startup if startup is not None else float("nan")
+        print(f"| {label} | {limit:g} | {status} | {wall:.2f} | {limit + 2.5:g} | "
+              f"{seconds:.2f} | {1.1 * limit:.2f} | {startup} | {rest:.2f} |")  # fmt: skip
     print()
 
 

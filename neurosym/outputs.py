@@ -11,6 +11,7 @@ leaves every file as it was.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -30,6 +31,16 @@ def _same(a: Path, b: Path) -> bool:
     except OSError:
         pass
     return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _stat(path: Path, flag: str) -> os.stat_result | None:
+    """What is at ``path`` (None: nothing yet); a name the system refuses is the user's error."""
+    try:
+        return path.stat()
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as exc:  # a name too long, a loop of links, ...
+        raise OutputError(f"{flag} {path}: cannot be used as a path ({exc.strerror}).") from None
 
 
 def _probe_folder(path: Path, flag: str) -> None:
@@ -67,11 +78,10 @@ def check_outputs(
     ]
     outs += [(flag, Path(p), True) for flag, p in (folders or {}).items() if p is not None]
     for k, (flag, path, is_folder) in enumerate(outs):
-        if not str(path):
-            raise OutputError(f"{flag}: the path is empty.")
-        if is_folder and path.exists() and not path.is_dir():
+        found = _stat(path, flag)
+        if is_folder and found is not None and not stat.S_ISDIR(found.st_mode):
             raise OutputError(f"{flag} {path}: is a file; this option names a folder to fill.")
-        if not is_folder and path.is_dir():
+        if not is_folder and found is not None and stat.S_ISDIR(found.st_mode):
             raise OutputError(f"{flag} {path}: is a folder; give the name of a file to write.")
         for given in ins:
             if _same(path, given):

@@ -183,26 +183,29 @@ def _check_pcd(path: Path, data: bytes, cap: int) -> CloudHeader:
         if held < points:
             raise _fail(path, f"the header declares {points} points but {held} lines follow it.")
         return CloudHeader(points, size)
-    if mode == "binary":
-        needed, held = points * row, len(body)
-    else:
+    expected = points * row
+    if mode == "binary" and len(body) < expected:
+        raise _fail(
+            path,
+            f"the header declares {points} points ({expected} bytes of data) but {len(body)} "
+            "bytes follow it; the file is cut off, or the header is wrong.",
+        )
+    if mode == "binary_compressed":
         if len(body) < 8:
             raise _fail(path, "the compressed PCD data has no size record; the file is cut off.")
-        compressed, needed = struct.unpack("<II", body[:8])
-        held = points * row
+        compressed, unpacked = struct.unpack("<II", body[:8])
+        if unpacked != expected:
+            raise _fail(
+                path,
+                f"the header declares {points} points ({expected} bytes of data) but the "
+                f"compressed data say they unpack to {unpacked} bytes.",
+            )
         if compressed > len(body) - 8:
             raise _fail(
                 path,
                 f"the compressed data declare {compressed} bytes but {len(body) - 8} follow; "
                 "the file is cut off.",
             )
-    if held < needed or (mode == "binary_compressed" and held != needed):
-        raise _fail(
-            path,
-            f"the header declares {points} points ({points * row} bytes of data) but the data "
-            f"hold {len(body) if mode == 'binary' else needed} bytes; the file is cut off, or "
-            "the header is wrong.",
-        )
     return CloudHeader(points, size)
 
 

@@ -85,8 +85,11 @@ def test_1_a_ply_header_lie_is_refused_before_open3d_reads(clouds, tmp_path, cap
     monkeypatch.setattr(o3d.io, "read_point_cloud", never)
     out = tmp_path / "o.npz"
     err = refused(capsys, ["scene", "from-ply", clouds, "--out", out], clouds / "bin.ply", out)
-    assert "declares 1000000000 vertices" in err
+    assert "declares 1000000000 points, over the cap" in err
     assert digest(clouds) == before
+    (clouds / "bin.ply").write_text(LIE_PLY.replace("1000000000", "4000000"))  # under the cap
+    err = refused(capsys, ["scene", "from-ply", clouds, "--out", out], clouds / "bin.ply", out)
+    assert "declares 4000000 vertices (4000000 data lines in all) but the file holds 1" in err
 
 
 def test_1_declared_points_over_the_cap_are_refused(clouds, tmp_path, capsys):
@@ -120,10 +123,10 @@ def test_2_a_truncated_ascii_ply_is_an_error(clouds, tmp_path, capsys):
 
 
 def tiled(scene: Scene, points: int) -> Scene:
-    """``scene`` repeated side by side (1 mm apart) until it has ``points`` points."""
+    """``scene``'s points repeated, jittered by 1 mm, until it has ``points`` points."""
     reps = -(-points // len(scene.points))
-    offsets = np.repeat(np.arange(reps, dtype=np.float32) * 0.001, len(scene.points))[:, None]
-    pts = (np.tile(scene.points, (reps, 1)) + offsets * np.array([1, 0, 0], np.float32))[:points]
+    pts = np.tile(scene.points, (reps, 1))[:points]
+    pts += np.random.default_rng(0).normal(0.0, 0.001, pts.shape).astype(np.float32)
     rgb = np.tile(scene.rgb, (reps, 1))[:points] if scene.rgb is not None else None
     seg = np.tile(scene.segment, reps)[:points]
     return Scene(pts, seg, scene.names, rgb, scene.kind, scene.types, scene.extra, "big.npz")

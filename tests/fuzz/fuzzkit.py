@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import io
+import os
 import re
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -106,7 +107,7 @@ def refused_cleanly(
         result = None
     assert digest(inputs) == before, "an input changed"
     if result is None:
-        assert not [p for p in outputs if p.exists()], "a refused run left an output"
+        assert not [p for p in outputs if os.path.lexists(p)], "a refused run left an output"
     return result
 
 
@@ -127,5 +128,5 @@ def run_cli(argv: list[str], inputs: Iterable[Path], outputs: Iterable[Path] = (
         message = err.getvalue()
         assert f"neurosym {argv[0]}: error: " in message, message
         assert "Traceback" not in message
-        assert not [p for p in outputs if p.exists()], "a refused command left an output"
+        assert not [p for p in outputs if os.path.lexists(p)], "a refused command left an output"
     return status

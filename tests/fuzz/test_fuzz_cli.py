@@ -16,8 +16,9 @@ from hypothesis import strategies as st
 from seeds import EXAMPLES, cloud_seeds, scene_seeds, tree_seed
 
 #: File names a user might type: spaces, colons, dots, other scripts, too long for the system.
-NAMES = st.text(
-    st.characters(codec="utf-8", exclude_characters="/\x00"), min_size=1, max_size=300
+NAMES = st.one_of(
+    st.text(st.characters(codec="utf-8", exclude_characters="/\x00"), min_size=1, max_size=300),
+    st.integers(250, 300).map(lambda n: "é" * (n // 2)),  # around the 255-byte limit of names
 ).filter(lambda name: name.strip("."))  # "." and ".." would name the test's folder or above
 
 
