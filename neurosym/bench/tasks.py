@@ -646,7 +646,7 @@ def load_tasks(folder: str | os.PathLike) -> TaskSet:
     """Read a task set's index and check that every task's files are there."""
     root = Path(folder)
     index = root / "tasks.json"
-    if not index.is_file():
+    if not os.path.isfile(index):  # False, not OSError, for a name the system refuses
         raise NeurosymError(
             f"{root}: no tasks.json here; make a task set with 'neurosym tasks --out {root}'."
         )

@@ -59,7 +59,7 @@ def save_checkpoint(
 def read_checkpoint_config(directory: str | os.PathLike) -> tuple[ModelConfig, dict]:
     """The model configuration and the training record of a checkpoint folder."""
     path = Path(directory) / CONFIG_FILE
-    if not path.is_file():
+    if not os.path.isfile(path):  # False, not OSError, for a name the system refuses
         raise NeurosymError(
             f"{path}: no model configuration here; a checkpoint folder holds "
             f"{CONFIG_FILE} and {WEIGHTS_FILE} as written by `neurosym train`."
@@ -102,7 +102,7 @@ def load_model(
             "on data collected with this domain."
         )
     weights = root / WEIGHTS_FILE
-    if not weights.is_file():
+    if not os.path.isfile(weights):
         raise NeurosymError(f"{weights}: the checkpoint has no weights file.")
     size = weights.stat().st_size
     if size > MAX_WEIGHTS_BYTES:

@@ -109,7 +109,7 @@ def scene_from_ply(folder: str | os.PathLike) -> Scene:
     if there, gives the scene its ``kind`` key.
     """
     root = Path(folder)
-    if not root.is_dir():
+    if not os.path.isdir(root):  # False, not OSError, for a name the system refuses
         raise SensorError(f"{root}: not a folder of per-segment .ply / .pcd files.")
     files = sorted(f for f in root.iterdir() if f.suffix.lower() in CLOUD_SUFFIXES)
     if not files:

@@ -64,3 +64,26 @@ def test_odd_output_names(name: str, option: str) -> None:
             argv = ["scene", "export", str(scene), "--ply", str(out)]
         status = run_cli(argv, [scene], [out])
         assert status == 2 or option == "--ply"
+
+
+@given(NAMES, st.integers(0, 9))
+def test_odd_input_names(name: str, which: int) -> None:
+    """A file that does not exist, or whose name the system refuses, is the user's error."""
+    with tempfile.TemporaryDirectory() as folder:
+        scene, goal = EXAMPLES / "table" / "scene.npz", EXAMPLES / "table" / "expect.g"
+        odd = Path(folder) / name
+        out = Path(folder) / "out.png"
+        argv = [
+            ["tree", odd],
+            ["check", odd, goal],
+            ["check", scene, odd],
+            ["check", scene, goal, "--domain", odd],
+            ["check", scene, goal, "--grounding", "model", "--model", odd],
+            ["scene", "from-ply", odd, "--out", out],
+            ["eval", odd, "--quiet"],
+            ["execute", scene, odd],
+            ["show", odd, "--out", out],
+            ["solve", scene, goal, "--model", "oracle", "--memory", out.with_suffix(".npz"),
+             "--executed", f"{odd}:1"],
+        ][which]  # fmt: skip
+        assert run_cli([str(a) for a in argv], [], [out]) == 2
