@@ -39,7 +39,7 @@ from neurosym.planner.budget import MIN_DEPTH
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
-from neurosym.planner.successor import Successor, SuccessorStats
+from neurosym.planner.successor import Successor
 from neurosym.planner.threads import use_planning_threads
 from neurosym.scene import Scene, load_scene
 from neurosym.sim.execute import execute_plan, goal_achieved
@@ -184,7 +184,6 @@ class _Planning:
 
     def plan(self, scene: Scene, task: Task, tally: TaskResult) -> Plan:
         goal = load_goal(task.goal_path, scene, self.domain, movable=scene.movable())
-        self.successor.stats = SuccessorStats()  # per plan, not cumulative over tasks
         planner = planner_class(self.config.planner)
         result = planner(self.successor, scene, goal, self.domain, self.config.search()).run()
         plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)

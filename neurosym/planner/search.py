@@ -30,7 +30,7 @@ from neurosym.planner.geometry import Aim
 from neurosym.planner.placement import REASONS, Outcome
 from neurosym.planner.proposals import refit
 from neurosym.planner.scoring import Scores, score_prediction
-from neurosym.planner.successor import Prediction
+from neurosym.planner.successor import Prediction, SuccessorStats
 from neurosym.planner.tree import Node, Rejection, SearchTree
 from neurosym.scene import Scene
 
@@ -171,7 +171,12 @@ class Planner(ABC):
         )
 
     def _start(self, clock: Clock) -> tuple[Prediction, Scores]:
-        """Encode the scene, score it and set the budget (and the clock's limit) from it."""
+        """Encode the scene, score it and set the budget (and the clock's limit) from it.
+
+        The successor's statistics start afresh: one successor may serve many
+        searches (the Python API's Planner, a benchmark's worker).
+        """
+        self.successor.stats = SuccessorStats()
         root = self.successor.initial(self.scene)
         scores = score_prediction(self.goal, self.domain, root, self.config.threshold)
         cfg = self.config
