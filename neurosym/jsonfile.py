@@ -56,34 +56,34 @@ def _finite_float(text: str) -> float:
 def parse_json(
     data: bytes,
     path: str,
-    what: str,
+    subject: str,
     error: type[NeurosymError] = NeurosymError,
     max_depth: int = MAX_JSON_DEPTH,
 ) -> object:
-    """Decode JSON bytes from ``path``; the message says where and what was expected."""
+    """Decode JSON bytes; messages read ``{path}: {subject} is ...`` (subject "the plan")."""
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise error(
-            f"{path}: the {what} is not UTF-8 JSON text (byte {exc.start} cannot be decoded)."
+            f"{path}: {subject} is not UTF-8 JSON text (byte {exc.start} cannot be decoded)."
         ) from None
     depth = nesting_depth(data)
     if depth > max_depth:
         raise error(
-            f"{path}: the {what} nests arrays and objects {depth} levels deep; at most "
+            f"{path}: {subject} nests arrays and objects {depth} levels deep; at most "
             f"{max_depth} are accepted."
         )
     try:
         return json.loads(text, parse_constant=_no_constant, parse_float=_finite_float)
     except _NotJson as exc:
-        raise error(f"{path}: the {what} holds {exc}, which JSON does not have.") from None
+        raise error(f"{path}: {subject} holds {exc}, which JSON does not have.") from None
     except json.JSONDecodeError as exc:
         raise error(
-            f"{path}: the {what} is not valid JSON (line {exc.lineno}, column {exc.colno}: "
+            f"{path}: {subject} is not valid JSON (line {exc.lineno}, column {exc.colno}: "
             f"{exc.msg})."
         ) from None
     except ValueError as exc:  # e.g. an integer literal longer than Python converts
-        raise error(f"{path}: the {what} holds a value JSON cannot decode ({exc}).") from None
+        raise error(f"{path}: {subject} holds a value JSON cannot decode ({exc}).") from None
 
 
 def read_json(
@@ -104,4 +104,4 @@ def read_json(
         raise error(f"{p}: cannot read the {what} ({exc.strerror}).") from None
     if len(data) > cap:
         raise error(f"{p}: the {what} is over the {cap}-byte cap for JSON files.")
-    return parse_json(data, p, what, error)
+    return parse_json(data, p, f"the {what}", error)

@@ -88,9 +88,8 @@ class Scene:
         """The simulator's recreation record (``sim`` key, JSON), if present."""
         if "sim" not in self.extra:
             return None
-        where = f"{self.path or '<scene>'}: key 'sim'"
-        return parse_json(str(self.extra["sim"]).encode("utf-8", "replace"), where, "record",
-                          SceneError)
+        record = str(self.extra["sim"]).encode("utf-8", "replace")
+        return parse_json(record, self.path or "<scene>", "key 'sim'", SceneError)
 
 
 def _fail(path: str, message: str) -> SceneError:

@@ -85,7 +85,7 @@ def run_execute(args: argparse.Namespace) -> int:
     for k, step in enumerate(plan.steps, 1):
         if movable is not None and not movable[scene.index(step.object)]:
             raise NeurosymError(
-                f"{plan_file(args.plan)}: step {k}: {step.object!r} is an environment segment "
+                f"{plan_file(args.plan)}: step {k}: {step.object!r} is part of the environment "
                 f"in {args.scene} (its 'kind' key); skills move objects only."
             )
     goal = load_goal(args.goal, scene, domain) if args.goal else None

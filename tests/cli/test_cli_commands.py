@@ -227,7 +227,7 @@ def _bare_scene(path: Path) -> Path:
         ("unknown object", ("plan.json: step 1: unknown object 'pnk_can'", "pink_can")),
         ("environment object", ("step 1: 'table' is part of the environment",)),
         ("no sim key", ("bare.npz has no 'sim' key",)),
-        ("malformed json", ("plan.json: not JSON (line 1",)),
+        ("malformed json", ("plan.json: the plan is not valid JSON (line 1",)),
         ("out of bounds", ("plan.json: step 1: parameter x=3.0 is outside the domain's bounds",)),
         ("bad step count", ("expected PLAN.json or PLAN.json:STEPS with a number",)),
     ],

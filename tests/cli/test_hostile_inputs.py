@@ -362,7 +362,7 @@ def test_execute_names_the_plan_for_an_environment_segment(tmp_path, table, caps
     plan = tmp_path / "plan.json"
     save_plan(Plan("", True, (PlanStep("push", "table", {"dx": 0.05, "dy": 0.0}),)), plan)
     err = refused(capsys, ["execute", table, plan], plan)
-    assert "'table' is an environment segment" in err
+    assert "step 1: 'table' is part of the environment" in err
 
 
 def test_executed_steps_naming_an_unknown_object_name_the_plan(tmp_path, table, capsys):
