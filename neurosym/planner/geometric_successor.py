@@ -11,8 +11,9 @@ oracle alike:
 - **Boxes along the branch.**  A child's boxes are its parent's, moved by
   the model's predicted centre *change* over that one step (the pose head's
   absolute error on a part seen from one side reaches 15 cm; its change is
-  nearly exact), and the acted-on object's box is where the skill puts it.
-  A placed object keeps its placed box through later steps.
+  nearly exact) where a movable segment moves by at least
+  :data:`MOTION_DEADBAND`, and the acted-on object's box is where the skill
+  puts it.  A placed object keeps its placed box through later steps.
 - **The discount.**  Relations the boxes contradict keep
   :data:`GEOMETRY_DISCOUNT` of their probability (all but contact, whose
   few-millimetre gaps partial views do not resolve), so the goal test asks
@@ -35,6 +36,8 @@ from neurosym.scene import Scene
 
 #: Share of a relation's probability kept where the predicted boxes contradict it.
 GEOMETRY_DISCOUNT = 0.5
+#: A predicted centre change shorter than this (metres) leaves the box where it was.
+MOTION_DEADBAND = 0.01
 
 
 class GeometricSuccessor:
@@ -129,8 +132,7 @@ class GeometricSuccessor:
             anchor = None
             if out.centre is not None and parent.anchor is not None:
                 anchor = out.centre.astype(np.float64)
-                shift = anchor - parent.anchor[rows]
-                shift = np.where(np.isfinite(shift), shift, 0.0)
+                shift = _motion(anchor - parent.anchor[rows], parent.scene.movable)
                 lo += shift
                 hi += shift
             valid = np.ones(len(actions), bool)
@@ -169,6 +171,18 @@ class GeometricSuccessor:
             return
         keep = holds | ~self.checked[None, None, None, :]
         pred.relations = np.where(keep, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
+
+
+def _motion(change: np.ndarray, movable: np.ndarray) -> np.ndarray:
+    """(B, S, 3) the part of a predicted centre change that moves a box.
+
+    Furniture does not move, and a change below :data:`MOTION_DEADBAND` is
+    the pose head's noise, not motion: carried along a branch, such noise
+    would add up step by step and drift every box.
+    """
+    change = np.where(np.isfinite(change), change, 0.0)
+    moving = (np.linalg.norm(change, axis=-1) >= MOTION_DEADBAND) & movable[None, :]
+    return np.where(moving[..., None], change, 0.0)
 
 
 def _take(states, rows: np.ndarray):

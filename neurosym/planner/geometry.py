@@ -31,16 +31,19 @@ class SceneGeometry:
     """What the geometry knows of one observed scene, shared by every state planned from it.
 
     ``hosts`` says which parts may enclose or take in an object, ``surfaces``
-    where the observed points show a surface; both are fixed for the scene
-    and travel with the segments' predicted boxes.
+    where the observed points show a surface, ``movable`` (S,) which segments
+    a skill can move at all; all are fixed for the scene and travel with the
+    segments' predicted boxes.
     """
 
     hosts: Hosts
     surfaces: Surfaces
+    movable: np.ndarray
 
     @classmethod
     def of(cls, scene: Scene, domain: Domain, movable: np.ndarray) -> SceneGeometry:
-        return cls(Hosts.of(scene, domain, movable), Surfaces.of(scene))
+        movable = np.asarray(movable, bool)
+        return cls(Hosts.of(scene, domain, movable), Surfaces.of(scene), movable)
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,11 @@ import plankit
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations
 from neurosym.planner.choices import ChoiceGenerator
-from neurosym.planner.geometric_successor import GEOMETRY_DISCOUNT, GeometricSuccessor
+from neurosym.planner.geometric_successor import (
+    GEOMETRY_DISCOUNT,
+    MOTION_DEADBAND,
+    GeometricSuccessor,
+)
 from neurosym.planner.latent import LearnedModel, model_probabilities
 
 
@@ -140,6 +144,8 @@ def test_a_placed_object_keeps_its_placed_box_in_later_steps():
     )
     two = successor.successors(one, 0, second)
     assert one.valid.all() and two.valid.all()
-    step = two.anchor[0, red] - one.anchor[0, red]
-    np.testing.assert_allclose(two.lo[0, red], placed + step, atol=1e-9)
-    assert np.abs(step).max() < 0.02
+    # The model's own estimate of red_box moved a little; that is its noise, not motion.
+    assert 0 < np.linalg.norm(two.anchor[0, red] - one.anchor[0, red]) < MOTION_DEADBAND
+    np.testing.assert_array_equal(two.lo[0, red], placed)
+    # Furniture never moves, whatever the pose head says.
+    np.testing.assert_array_equal(two.lo[0, [tray, table]], root.lo[0, [tray, table]])
