@@ -32,8 +32,12 @@ def enclosed(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return sides & floating
 
 
+def touching(lo: np.ndarray, hi: np.ndarray, tolerance: float = CONTACT_TOLERANCE) -> np.ndarray:
+    """(..., S, S) boxes within ``tolerance`` of each other, enclosure-aware (module doc)."""
+    inner = enclosed(lo, hi)
+    return (box_gap(Boxes(lo, hi)) <= tolerance) & ~inner & ~np.swapaxes(inner, -1, -2)
+
+
 def box_relations(lo: np.ndarray, hi: np.ndarray, relations: tuple[str, ...]) -> np.ndarray:
     """(..., S, S, R) relations of boxes (..., S, 3) with the enclosure-aware contact."""
-    inner = enclosed(lo, hi)
-    touching = (box_gap(Boxes(lo, hi)) <= CONTACT_TOLERANCE) & ~inner & ~np.swapaxes(inner, -1, -2)
-    return relation_tensor(Boxes(lo, hi), contact=touching, relations=relations)
+    return relation_tensor(Boxes(lo, hi), contact=touching(lo, hi), relations=relations)

@@ -15,10 +15,11 @@ oracle alike:
   :data:`MOTION_DEADBAND`, and the acted-on object's box is where the skill
   puts it.  A placed object keeps its placed box through later steps.
 - **The discount.**  Relations the boxes contradict keep
-  :data:`GEOMETRY_DISCOUNT` of their probability (all but contact, whose
-  few-millimetre gaps partial views do not resolve), so the goal test asks
-  the model and the boxes to agree; a model without relations of its own
-  (the oracle) gets the boxes' relations.
+  :data:`GEOMETRY_DISCOUNT` of their probability (contact only where the
+  boxes are more than :data:`CONTACT_GAP` apart: partial views leave gaps of
+  a few millimetres between boxes that touch), so the goal test asks the
+  model and the boxes to agree; a model without relations of its own (the
+  oracle) gets the boxes' relations.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import numpy as np
 from neurosym.grounding import BELIEF
 from neurosym.lang.domain import Domain
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.box_relations import box_relations
+from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.geometry import Aim, SceneGeometry, SkillGeometry, skill_geometries
 from neurosym.planner.placement import Outcome
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer, WorldModel
@@ -38,6 +39,10 @@ from neurosym.scene import Scene
 GEOMETRY_DISCOUNT = 0.5
 #: A predicted centre change shorter than this (metres) leaves the box where it was.
 MOTION_DEADBAND = 0.01
+#: Boxes further apart than this (metres) contradict contact: partial views leave gaps of
+#: a few millimetres between boxes that touch, an object on a tray is centimetres above
+#: the table.
+CONTACT_GAP = 0.02
 
 
 class GeometricSuccessor:
@@ -49,7 +54,7 @@ class GeometricSuccessor:
         self.name = model.name
         self.discount = discount
         self.skills: dict[str, SkillGeometry] = skill_geometries(domain)
-        self.checked = np.array([r != "contact" for r in domain.relations])
+        self.contact = domain.relations.index("contact") if "contact" in domain.relations else None
         self.stats = SuccessorStats()
 
     def initial(self, scene: Scene) -> Prediction:
@@ -169,8 +174,11 @@ class GeometricSuccessor:
             return
         if not self.discount:
             return
-        keep = holds | ~self.checked[None, None, None, :]
-        pred.relations = np.where(keep, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
+        if self.contact is not None:
+            # Partial views leave gaps of a few millimetres between boxes that touch, so
+            # contact is contradicted only by a clear gap.
+            holds[..., self.contact] = touching(pred.lo, pred.hi, CONTACT_GAP)
+        pred.relations = np.where(holds, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
 
 
 def _motion(change: np.ndarray, movable: np.ndarray) -> np.ndarray:

@@ -6,9 +6,10 @@ import numpy as np
 import plankit
 
 from neurosym.planner.actions import ActionBatch
-from neurosym.planner.box_relations import box_relations
+from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.choices import ChoiceGenerator
 from neurosym.planner.geometric_successor import (
+    CONTACT_GAP,
     GEOMETRY_DISCOUNT,
     MOTION_DEADBAND,
     GeometricSuccessor,
@@ -90,15 +91,13 @@ def test_relations_the_boxes_contradict_are_discounted():
     raw = learned(domain, discount=False).initial(scene).relations[0]
     boxes = scene.boxes()
     holds = box_relations(boxes.lo, boxes.hi, domain.relations)
+    # Contact is contradicted only by a clear gap: partial views leave a few millimetres.
     contact = domain.relations.index("contact")
-    others = [r for r in range(len(domain.relations)) if r != contact]
-    np.testing.assert_allclose(checked[..., contact], raw[..., contact])
-    keep = holds[..., others]
-    assert (~keep).any() and (raw[..., others][~keep] > 0.01).any()
-    np.testing.assert_allclose(checked[..., others][keep], raw[..., others][keep])
-    np.testing.assert_allclose(
-        checked[..., others][~keep], raw[..., others][~keep] * GEOMETRY_DISCOUNT, rtol=1e-6
-    )
+    holds[..., contact] = touching(boxes.lo, boxes.hi, CONTACT_GAP)
+    assert (~holds).any() and (raw[~holds] > 0.01).any()
+    assert (~holds[..., contact]).any()
+    np.testing.assert_allclose(checked[holds], raw[holds])
+    np.testing.assert_allclose(checked[~holds], raw[~holds] * GEOMETRY_DISCOUNT, rtol=1e-6)
 
 
 def test_a_frame_is_no_support():
