@@ -38,7 +38,7 @@ from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
-from neurosym.scene import Scene, save_scene
+from neurosym.scene import Scene, limit_points, save_scene
 
 REPLAN_MODES = ("each", "never")
 
@@ -317,7 +317,9 @@ def run_closed_loop(
         if left <= 0:
             reason = f"time limit of {config.time_limit:g} s reached"
             break
-        planning = observed_only(belief)
+        planning, thinned = limit_points(observed_only(belief))
+        if thinned:
+            say(f"  {thinned}")
         replanned = config.replan == "each" or not planned
         if replanned:
             lost = [n for n in named_segments(full_goal) if n not in planning.names]

@@ -114,5 +114,11 @@ def encode_input(model: LatentModel, data: ModelInput, names: tuple[str, ...] = 
 
 def encode_scene(model: LatentModel, scene: Scene, seed: int = 0) -> LatentState:
     """Sample, centre and encode every segment of a scene (segments without points are absent)."""
+    if scene.num_segments > model.config.max_ids:
+        raise NeurosymError(
+            f"{scene.path or 'the scene'}: has {scene.num_segments} segments but the model "
+            f"knows only {model.config.max_ids} segment IDs (max_ids in its config.json); "
+            "merge or drop segments, or train a model with a larger max_ids."
+        )
     data = scene_input(scene, model.config.points_per_segment, seed)
     return encode_input(model, data, scene.names)

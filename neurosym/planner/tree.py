@@ -217,7 +217,7 @@ def tree_from_json(data: dict, path: str = "<tree>") -> SearchTree:
             )
     except _Malformed as exc:
         raise NeurosymError(f"{path}: malformed search tree: {exc}.") from None
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
         raise NeurosymError(
             f"{path}: malformed search tree ({type(exc).__name__}: {exc})."
         ) from None

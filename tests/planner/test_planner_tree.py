@@ -230,3 +230,15 @@ def test_a_300_node_tree_renders_under_4000_px_with_the_cli_limits(branching):
     png = subprocess.run(["dot", "-Tpng"], input=text.encode(), capture_output=True, check=True)
     width, height = _png_size(png.stdout)
     assert width < 4000 and height < 4000, (width, height)
+
+
+def test_a_number_too_large_for_a_float_is_a_malformed_tree():
+    data = {
+        "format": "neurosym-search-tree/1", "names": ["a"], "literals": ["x"],
+        "param_names": {}, "plan": [0],
+        "nodes": [{"id": 0, "parent": None, "action": None, "depth": 0, "cost": 10**400,
+                   "score": 0.1, "literals": [0.1], "heuristic": 0, "priority": 0,
+                   "goal": False, "expanded": False}],
+    }  # fmt: skip
+    with pytest.raises(NeurosymError, match="malformed search tree.*OverflowError"):
+        tree_from_json(data)
