@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from neurosym.errors import DomainError
+from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, Skill
 from neurosym.planner.placement import Hosts, Outcome, place_batch, push_batch
 from neurosym.planner.proposals import place_proposals, push_proposals
@@ -64,7 +64,7 @@ class SkillGeometry(ABC):
         missing = [n for n in self.needs if n not in skill.param_names]
         if missing:
             where = domain.path or f"domain {domain.name!r}"
-            raise DomainError(
+            raise NeurosymError(
                 f"{where}: skill {skill.name} declares parameters "
                 f"({' '.join(skill.param_names) or 'none'}), but the planner's {skill.name} "
                 f"reads {', '.join(self.needs)} by name (missing: {', '.join(missing)})."
@@ -127,7 +127,7 @@ class PlaceGeometry(SkillGeometry):
         super().__init__(skill, domain)
         if skill.support is None:
             where = domain.path or f"domain {domain.name!r}"
-            raise DomainError(
+            raise NeurosymError(
                 f"{where}: skill {skill.name} needs a support argument (?s - segment) for the "
                 "planner to aim its placements."
             )

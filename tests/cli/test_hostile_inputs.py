@@ -70,6 +70,43 @@ def one_step_plan(path: Path) -> Path:
     return path
 
 
+# -- 3: skill parameters the planner or the model does not know ---------------------------
+
+DOMAIN = ROOT / "domains" / "tabletop.pddl"
+PUSH = "(:parameters ((dx -0.2 0.2) (dy -0.2 0.2))"
+PUSH3 = "(:parameters ((dx -0.2 0.2) (dy -0.2 0.2) (dz -0.1 0.1))"
+PLACE = "(:parameters ((x -0.6 0.6) (y 0.2 1.3) (z 0.0 1.5))"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "model", "says"),
+    [
+        (PUSH, PUSH3, None, "trained with (dx dy)"),
+        (PUSH, "(:parameters ((u -0.2 0.2) (v -0.2 0.2))", None, "trained with (dx dy)"),
+        (PLACE, "(:parameters ((x -0.6 0.6) (y 0.2 1.3))", None, "trained with (x y z)"),
+        (PUSH, "(:parameters ((dx -0.2 0.2))", "oracle", "missing: dy"),
+        (PLACE, "(:parameters ((x -0.6 0.6) (y 0.2 1.3))", "oracle", "missing: z"),
+        (PLACE, "(:parameters ()", "oracle", "missing: x, y, z"),
+        (PUSH, "(:parameters ((u -0.2 0.2) (v -0.2 0.2))", "oracle", "missing: dx, dy"),
+    ],
+)  # fmt: skip
+def test_3_skill_parameters_are_checked_against_the_planner_and_the_model(
+    tmp_path, table, capsys, old, new, model, says
+):
+    """The planner reads parameters by name, the model was trained with names: both check."""
+    text = DOMAIN.read_text()
+    old, new = (t.replace("(:parameters", ":parameters") for t in (old, new))
+    assert old in text
+    domain = tmp_path / "domain.pddl"
+    domain.write_text(text.replace(old, new))
+    goal = tmp_path / "goal.g"
+    goal.write_text("on(pink_can, table)\n")
+    plan = tmp_path / "plan.json"
+    argv = ["solve", table, goal, "--domain", domain, "--out", plan]
+    err = refused(capsys, argv + (["--model", model] if model else []), domain, plan)
+    assert says in err
+
+
 # -- 1, 2: PLY headers and truncation ----------------------------------------------------
 
 
