@@ -89,11 +89,10 @@ def collides_batch(
     walls: np.ndarray | None = None,
     clearance: float = OBJECT_CLEARANCE,
 ) -> np.ndarray:
-    """(B,) ``o``'s box overlaps some other segment's box by more than the slack.
+    """(B,) ``o``'s box comes within ``clearance`` sideways of another segment's box.
 
     ``walls`` (S,) marks the environment parts: only those may hold ``o``
-    inside their box, and from every other segment (an object) ``o`` keeps
-    ``clearance`` sideways.  None: every segment is a wall.
+    inside their box.  None: every segment is a wall.
     """
     rows = np.arange(len(o))
     lo_o, hi_o = lo[rows, o][:, None], hi[rows, o][:, None]
@@ -102,11 +101,12 @@ def collides_batch(
     # and floor would collide, so a box within a host's box, clear of its walls, is allowed.
     inset = np.array([WALL_INSET, WALL_INSET, -COLLISION_SLACK])
     within = np.all(lo_o >= lo + inset, -1) & np.all(hi_o[..., :2] <= hi[..., :2] - WALL_INSET, -1)
-    side = np.full(lo.shape[1], COLLISION_SLACK)
     if walls is not None:
         within &= walls[None]
-        side = np.where(walls, COLLISION_SLACK, -clearance)
-    hit = np.all(overlap[..., :2] > side[None, :, None], -1) & (overlap[..., 2] > COLLISION_SLACK)
+    # A part's box, seen from one side, falls short of the part as an object's does: keep
+    # the same gap sideways from both (a part that carries or encloses the box is exempt:
+    # they do not overlap in height, or the box lies within).
+    hit = np.all(overlap[..., :2] > -clearance, -1) & (overlap[..., 2] > COLLISION_SLACK)
     return np.any(hit & ~within & others_mask(lo, o), axis=1)
 
 

@@ -127,7 +127,7 @@ def test_random_shooting_clears_before_moving():
     """A goal that needs blue_box off red_box first: each sequence's choices come from
     the state it has reached, not from the start (where red_box may not be picked)."""
     s = stacked_scene()
-    result, _ = run(RandomShooting, s, CLEAR_FIRST, shooting_sequences=1000, max_depth=2)
+    result, _ = run(RandomShooting, s, CLEAR_FIRST, shooting_sequences=2000, max_depth=2)
     assert result.found
     assert len(result.plan) == 2
     final, valid = replay(s, result.plan)

@@ -207,12 +207,16 @@ def test_object_clearance_beside_another_object(gap, ok):
         assert result is None
 
 
-def test_small_gap_beside_a_wall_is_fine():
+def test_a_part_beside_the_spot_keeps_the_clearance_an_object_does():
+    # Seen from one side, a part's box falls short of the part as an object's does.
     lo, hi = boxes()
-    gap = OBJECT_CLEARANCE - 0.005
-    x = 0.1 - gap - 0.02  # b's right face ``gap`` left of the bin's outer side
-    result = place(lo, hi, B, x, 0.6, TABLE_TOP, HOSTS)
-    assert_box(result, (x - 0.02, 0.58, TABLE_TOP), (x + 0.02, 0.62, TABLE_TOP + 0.04))
+    for gap, fits in ((OBJECT_CLEARANCE - 0.005, False), (OBJECT_CLEARANCE + 0.005, True)):
+        x = 0.1 - gap - 0.02  # b's right face ``gap`` left of the bin's outer side
+        result = place(lo, hi, B, x, 0.6, TABLE_TOP, HOSTS)
+        if fits:
+            assert_box(result, (x - 0.02, 0.58, TABLE_TOP), (x + 0.02, 0.62, TABLE_TOP + 0.04))
+        else:
+            assert result is None
 
 
 def test_collides_with_clearance_argument():
