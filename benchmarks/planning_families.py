@@ -9,7 +9,8 @@ budget (the depth, nodes and seconds follow each goal):
 - ``not a box``: the procedural furniture that is not a box (L-shaped,
   notched, cut-out and recessed desk tops, stacked and wall-mounted boards,
   turned shelves, cabinets and tables; docs/furniture.md), k = 1..4;
-- ``long``: ordinary worlds with more objects, k = 5, 6, 8.
+- ``long``: table and drawer worlds with more objects, k = 5, 6, 8 (a shelf's layers hide
+  too many of eight objects from the camera for a task to name them all).
 
 For each it reports both directions of the planner's verdict per k: how often
 a plan reported found reaches the goal in physics, and how often, of all
@@ -49,7 +50,7 @@ def family_settings(name: str, n: int, seed: int) -> TaskSettings:
     if name == "not_a_box":
         return TaskSettings((1, 2, 3, 4), n, NOT_A_BOX, "heldout", seed)
     if name == "long":
-        return TaskSettings((5, 6, 8), n, ORIGINAL, "heldout", seed)
+        return TaskSettings((5, 6, 8), n, ("table", "drawer"), "heldout", seed)
     raise SystemExit(f"unknown family {name!r}; expected one_support, not_a_box or long")
 
 
