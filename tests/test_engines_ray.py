@@ -214,5 +214,6 @@ def test_tasks_and_eval_on_ray_match_local_and_resume_across_engines(
     argv = ["eval", str(tmp_path / "b"), "--model", "oracle", "--max-depth", "4"]
     argv += ["--out", str(summary)]
     assert main([*argv, "--ray", "local"]) == 0
-    assert "on ray local (2 CPUs), 0 retries" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "evaluated 2 tasks in" in err and "on ray local (2 CPUs), 0 retries" in err
     assert_same_results(result_contents(tmp_path / "b_results"), local_results)

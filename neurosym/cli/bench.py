@@ -186,7 +186,7 @@ def run_eval(args: argparse.Namespace) -> int:
     )
     with (
         open_engine(args.workers, args.ray) as engine,
-        RunSummary(engine, "tasks", args.quiet) as run,
+        RunSummary(engine, "tasks", args.quiet, "evaluated") as run,
     ):
         results = evaluate(
             tasks,

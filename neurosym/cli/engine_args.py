@@ -43,10 +43,12 @@ class _Counted:
 
 
 class RunSummary:
-    """Times one run and prints ``made N <unit> in S s (R/s) on ENGINE, K retries`` at its end."""
+    """Times one run and prints ``VERB N <unit> in S s (R/s) on ENGINE, K retries`` at its end."""
 
-    def __init__(self, engine: Engine, unit: str, quiet: bool = False) -> None:
-        self.engine, self.unit, self.quiet = engine, unit, quiet
+    def __init__(
+        self, engine: Engine, unit: str, quiet: bool = False, verb: str = "made"
+    ) -> None:
+        self.engine, self.unit, self.quiet, self.verb = engine, unit, quiet, verb
         self.made = 0
         self.start = time.perf_counter()
 
@@ -62,7 +64,7 @@ class RunSummary:
         seconds = time.perf_counter() - self.start
         rate = self.made / seconds if seconds > 0 else 0.0
         text = (
-            f"made {self.made} {self.unit} in {seconds:.1f} s ({rate:.2f}/s) on "
+            f"{self.verb} {self.made} {self.unit} in {seconds:.1f} s ({rate:.2f}/s) on "
             f"{self.engine.label}, {self.engine.retries} retries"
         )
         if isinstance(self.engine, RayCluster):
