@@ -73,6 +73,13 @@ def test_cli_eval_writes_summary_chart_and_reuses_results(oracle_run, tiny_tasks
     assert summary["command"].startswith(f"neurosym eval {tiny_tasks.folder} --model oracle")
     assert out.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "6/6 tasks solved" in capsys.readouterr().out
+    # --json: stdout is only the summary, the same as the file, verdicts per k included.
+    assert main(["eval", str(tiny_tasks.folder), "--model", "oracle", "--out", str(out),
+                 "--json"]) == 0  # fmt: skip
+    shown = json.loads(capsys.readouterr().out)
+    assert shown["format"] == "neurosym.bench-summary/1"
+    assert shown["by_k"] == json.loads(out.read_text())["by_k"]
+    assert shown["false_no_plan_by_k"]["1"]["successes"] == 0
 
 
 def test_memory_is_for_the_closed_loop(tiny_tasks, capsys):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -32,3 +33,15 @@ def test_default_model_beats_the_base_rate_predictor_on_held_out_objects():
     assert now["movable_accuracy"] > 0.95
     after = metrics["groups"]["all"]["3"]
     assert after["macro_f1"] > 0.8  # three predicted steps without new observations
+
+
+def test_evaluate_model_json_is_one_object_with_every_group(tmp_path, capsys):
+    from neurosym.cli import main
+
+    out = tmp_path / "metrics.json"
+    argv = ["evaluate-model", default_model_dir(), "--data", SAMPLE, "--json", "--out", out]
+    assert main([str(a) for a in argv]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert shown["format"] == "neurosym.model-metrics/1"
+    assert shown["groups"]["all"]["0"]["macro_f1"] > 0.9
+    assert json.loads(out.read_text())["groups"].keys() == shown["groups"].keys()
