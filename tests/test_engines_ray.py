@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from datakit import read_shards, task_snapshot
 
 import neurosym.sim.collect as collect_mod
 from neurosym.bench.evaluate import EvalConfig, TaskResult, evaluate
 from neurosym.bench.tasks import TaskSettings, generate_tasks, load_tasks
 from neurosym.cli import main
 from neurosym.engines import Engine, Processes, RayCluster
-from neurosym.scene import load_scene, scene_arrays
 from neurosym.sim.collect import CollectSettings, collect
 
 ray = pytest.importorskip("ray")
@@ -73,15 +73,6 @@ class KillFirstAttempt(StopAfter):
             return fn(shared, job)
 
         return self.engine.map(dies_once, shared, jobs, name)
-
-
-def read_shards(folder: Path) -> dict[str, dict[str, np.ndarray]]:
-    manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    out = {}
-    for name in manifest["shards"]:
-        with np.load(folder / name, allow_pickle=False) as z:
-            out[name] = {k: z[k] for k in z.files}
-    return out
 
 
 def assert_same_shards(a: dict, b: dict) -> None:
@@ -150,17 +141,6 @@ def test_collect_command_with_ray_local(cluster, local_shards, tmp_path, capsys)
     assert_same_shards(read_shards(out), local_shards)
     assert main([*argv, "--workers", "2"]) == 2
     assert "are alternatives" in capsys.readouterr().err
-
-
-def task_snapshot(folder: Path) -> dict:
-    out = {}
-    for task in sorted(p for p in folder.iterdir() if p.name.startswith("task_")):
-        arrays = scene_arrays(load_scene(task / "scene.npz"))
-        out[task.name] = (
-            {k: np.asarray(v).tolist() for k, v in arrays.items()},
-            *((task / f).read_text() for f in ("goal.g", "witness.json", "meta.json")),
-        )
-    return out
 
 
 def assert_same_results(a: dict, b: dict) -> None:

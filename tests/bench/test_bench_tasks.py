@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 
-import numpy as np
 import pytest
 from benchkit import TINY
+from datakit import task_snapshot
 
 from neurosym.bench.tasks import TaskSettings, generate_tasks, load_tasks
 from neurosym.cli import main
@@ -16,7 +15,7 @@ from neurosym.errors import NeurosymError
 from neurosym.lang.domain import default_domain
 from neurosym.lang.goal import load_goal
 from neurosym.plan import Plan, load_plan
-from neurosym.scene import load_scene, scene_arrays
+from neurosym.scene import load_scene
 from neurosym.sim.execute import execute_plan, goal_achieved
 
 
@@ -61,22 +60,11 @@ def test_goal_needs_every_witness_step(tiny_tasks):
             assert truth[-1] == (j == task.k), task.id
 
 
-def _snapshot(folder: Path) -> dict:
-    out = {}
-    for task in sorted(p for p in folder.iterdir() if p.name.startswith("task_")):
-        arrays = scene_arrays(load_scene(task / "scene.npz"))
-        out[task.name] = (
-            {k: np.asarray(v).tolist() for k, v in arrays.items()},
-            *((task / f).read_text() for f in ("goal.g", "witness.json", "meta.json")),
-        )
-    return out
-
-
 def test_same_settings_make_the_same_tasks(tiny_tasks, tmp_path):
     settings = TaskSettings(ks=(2,), n=1, envs=("shelf",), split="heldout", seed=0)
     generate_tasks(tmp_path / "a", settings)
     generate_tasks(tmp_path / "b", settings)
-    first, second = _snapshot(tmp_path / "a"), _snapshot(tmp_path / "b")
+    first, second = task_snapshot(tmp_path / "a"), task_snapshot(tmp_path / "b")
     assert first == second and list(first) == ["task_0001"]
     # a task depends on (seed, k, index), not on the rest of the set: it is task_0004 of TINY
     small = json.loads(first["task_0001"][3])

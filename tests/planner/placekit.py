@@ -72,7 +72,7 @@ def balanced(lo: np.ndarray, hi: np.ndarray, carrier: int, x: float, y: float) -
     return bool(balanced_batch(lo[None], hi[None], np.array([carrier]), *_one(x, y))[0])
 
 
-def place(
+def place_outcome(
     lo: np.ndarray,
     hi: np.ndarray,
     o: int,
@@ -81,25 +81,21 @@ def place(
     z: float,
     hosts: Hosts,
     surfaces: Surfaces | None = None,
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """Where ``o``'s box comes to rest when released at (x, y, z); None where it cannot work."""
+) -> tuple[tuple[np.ndarray, np.ndarray] | None, str]:
+    """Where ``o``'s box rests when released at (x, y, z) (None: it cannot work), and why not."""
     out = place_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts, surfaces)
-    return (out.lo[0], out.hi[0]) if out.works[0] else None
+    box = (out.lo[0], out.hi[0]) if out.works[0] else None
+    return box, REASONS[int(out.reason[0])]
 
 
-def place_reason(
-    lo: np.ndarray,
-    hi: np.ndarray,
-    o: int,
-    x: float,
-    y: float,
-    z: float,
-    hosts: Hosts,
-    surfaces: Surfaces | None = None,
-) -> str:
-    """Why releasing ``o`` at (x, y, z) cannot work ("" where it can)."""
-    out = place_batch(lo[None], hi[None], np.array([o]), *_one(x, y, z), hosts, surfaces)
-    return REASONS[int(out.reason[0])]
+def place(lo, hi, o, x, y, z, hosts, surfaces=None) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`place_outcome`'s box."""
+    return place_outcome(lo, hi, o, x, y, z, hosts, surfaces)[0]
+
+
+def place_reason(lo, hi, o, x, y, z, hosts, surfaces=None) -> str:
+    """:func:`place_outcome`'s reason ("" where the placement works)."""
+    return place_outcome(lo, hi, o, x, y, z, hosts, surfaces)[1]
 
 
 def push_to(

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from datakit import read_shards
 
 import neurosym.sim.collect as collect_mod
 from neurosym.dataset_stats import dataset_stats, format_stats
@@ -42,16 +43,6 @@ FORMAT = {
     "heldout": (np.bool_, ()),
     "names": (np.str_, ("S",)),
 }
-
-
-def read_shards(folder: Path) -> dict[str, dict[str, np.ndarray]]:
-    """Every shard listed in the manifest, as plain arrays."""
-    manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    out = {}
-    for name in manifest["shards"]:
-        with np.load(folder / name, allow_pickle=False) as z:
-            out[name] = {k: z[k] for k in z.files}
-    return out
 
 
 def assert_same_arrays(a: dict, b: dict) -> None:
