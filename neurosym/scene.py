@@ -325,13 +325,25 @@ def farthest_point_indices(points: np.ndarray, n: int, start: int = 0) -> np.nda
     is the point farthest from those already picked), written out because
     importing open3d costs about 1.7 s, several times a one-step plan's budget.
     """
-    pts = np.asarray(points, np.float64)
-    nearest = np.full(len(pts), np.inf)
+    # One contiguous array per axis: summing three columns of an (N, 3) array
+    # row by row costs several times more than adding three vectors.
+    x, y, z = np.array(points, np.float64).T.copy()
+    nearest = np.full(len(x), np.inf)
+    dist = np.empty_like(nearest)
+    scratch = np.empty_like(nearest)
     chosen = np.empty(n, np.int64)
     current = start
     for i in range(n):
         chosen[i] = current
-        nearest = np.minimum(nearest, ((pts - pts[current]) ** 2).sum(axis=1))
+        np.subtract(x, x[current], out=dist)
+        np.square(dist, out=dist)
+        np.subtract(y, y[current], out=scratch)
+        np.square(scratch, out=scratch)
+        dist += scratch
+        np.subtract(z, z[current], out=scratch)
+        np.square(scratch, out=scratch)
+        dist += scratch
+        np.minimum(nearest, dist, out=nearest)
         current = int(np.argmax(nearest))
     return chosen
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, Skill
+from neurosym.planner.free_space import FreeSpace
 from neurosym.planner.placement import Hosts, Outcome, place_batch, push_batch
 from neurosym.planner.proposals import place_proposals, push_proposals
 from neurosym.planner.surfaces import Surfaces
@@ -31,19 +32,21 @@ class SceneGeometry:
     """What the geometry knows of one observed scene, shared by every state planned from it.
 
     ``hosts`` says which parts may enclose or take in an object, ``surfaces``
-    where the observed points show a surface, ``movable`` (S,) which segments
-    a skill can move at all; all are fixed for the scene and travel with the
-    segments' predicted boxes.
+    where the observed points show a surface, ``free`` where the furniture's
+    points are, ``movable`` (S,) which segments a skill can move at all; all
+    are fixed for the scene and travel with the segments' predicted boxes.
     """
 
     hosts: Hosts
     surfaces: Surfaces
+    free: FreeSpace
     movable: np.ndarray
 
     @classmethod
     def of(cls, scene: Scene, domain: Domain, movable: np.ndarray) -> SceneGeometry:
         movable = np.asarray(movable, bool)
-        return cls(Hosts.of(scene, domain, movable), Surfaces.of(scene), movable)
+        hosts = Hosts.of(scene, domain, movable)
+        return cls(hosts, Surfaces.of(scene, movable), FreeSpace.of(scene, movable), movable)
 
 
 @dataclass(frozen=True)
@@ -155,7 +158,7 @@ class PlaceGeometry(SkillGeometry):
 
     def judge(self, lo, hi, o, params, scene):
         x, y, z = self.values(params)
-        return place_batch(lo, hi, o, x, y, z, scene.hosts, scene.surfaces)
+        return place_batch(lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free)
 
     def land(self, lo, hi, o, params, scene):
         """A uniform height is almost never a release height (the skill reports a drop of
@@ -184,7 +187,7 @@ class PushGeometry(SkillGeometry):
 
     def judge(self, lo, hi, o, params, scene):
         dx, dy = self.values(params)
-        return push_batch(lo, hi, o, dx, dy, scene.hosts, scene.surfaces)
+        return push_batch(lo, hi, o, dx, dy, scene.hosts, scene.surfaces, scene.free)
 
 
 #: The skills whose geometry the planner knows, by the domain's skill name.

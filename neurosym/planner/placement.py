@@ -22,6 +22,7 @@ import numpy as np
 
 from neurosym.lang.domain import Domain
 from neurosym.planner.containers import frames, known_containers, may_contain
+from neurosym.planner.free_space import MIN_POINTS, FreeSpace
 from neurosym.planner.surfaces import Surfaces
 from neurosym.relations import others_mask, settle_batch
 from neurosym.scene import Scene
@@ -165,15 +166,18 @@ def _first_failure(*failures: tuple[str, np.ndarray]) -> np.ndarray:
 
 
 def corridor_blocked_batch(
-    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, walls: np.ndarray | None
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    walls: np.ndarray | None,
+    free: FreeSpace | None = None,
 ) -> np.ndarray:
     """(B,) ``o``, already at its spot, cannot slide in under the part right above it.
 
     Where something is right above the spot (a shelf layer, a cabinet top) the
     skill slides the object in from the robot's side at the target height;
-    only objects block that corridor (furniture it passes was already cleared
-    by the spot test and its boxes, a shelf frame's say, enclose the corridor
-    without touching it).
+    objects' boxes block that corridor, and so do furniture's points (its
+    boxes, a shelf frame's say, enclose the corridor without touching it).
     """
     rows = np.arange(len(o))
     size = hi[rows, o] - lo[rows, o]
@@ -189,7 +193,10 @@ def corridor_blocked_batch(
     objects = others if walls is None else others & ~walls[None]
     gap = np.minimum(c_hi, hi) - np.maximum(lo, c_lo)
     blocked = np.all(gap[..., :2] > -OBJECT_CLEARANCE, -1) & (gap[..., 2] > COLLISION_SLACK)
-    return np.any(blocked & objects, axis=1) & overhead.any(axis=1)
+    blocked = np.any(blocked & objects, axis=1)
+    if free is not None:
+        blocked |= free.blocked(c_lo[:, 0], c_hi[:, 0])
+    return blocked & overhead.any(axis=1)
 
 
 def balanced_batch(
@@ -231,20 +238,25 @@ def place_batch(
     z: np.ndarray,
     hosts: Hosts,
     surfaces: Surfaces | None = None,
+    free: FreeSpace | None = None,
 ) -> Outcome:
     """Per row, whether releasing ``o`` with its bottom-centre at (x, y, z) works, and where.
 
     The skill puts the object where it is told, so the box is exact whatever a
-    model predicts about the rest of the scene.
+    model predicts about the rest of the scene.  ``surfaces`` and ``free``
+    (the furniture's points) refine what the boxes allow; None: boxes only.
     """
     rows = np.arange(len(o))
     bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops, hosts.topless)
     size = hi[rows, o] - lo[rows, o]
     new_lo = np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, np.maximum(z, bottom)], axis=1)
     spot_lo, spot_hi = _moved(lo, hi, o, new_lo)
+    occupied = collides_batch(spot_lo, spot_hi, o, hosts.walls)
+    if free is not None:
+        occupied |= free.blocked(spot_lo[rows, o], spot_hi[rows, o])
     reason = _first_failure(
-        ("occupied", collides_batch(spot_lo, spot_hi, o, hosts.walls)),
-        ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls)),
+        ("occupied", occupied),
+        ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls, free)),
         ("drop", z - bottom > DROP_LIMIT),
         ("overhang", ~balanced_batch(lo, hi, carrier, x, y)),
         ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
@@ -261,8 +273,13 @@ def push_batch(
     dy: np.ndarray,
     hosts: Hosts,
     surfaces: Surfaces | None = None,
+    free: FreeSpace | None = None,
 ) -> Outcome:
-    """Per row, whether sliding ``o`` by (dx, dy) works, and where its box ends."""
+    """Per row, whether sliding ``o`` by (dx, dy) works, and where its box ends.
+
+    Along the way the box may not meet more furniture points (``free``) than
+    it touched where it started: an object pushed away from a wall is free.
+    """
     rows = np.arange(len(o))
     d = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
     length = np.linalg.norm(d, axis=1)
@@ -272,8 +289,13 @@ def push_batch(
     no_room = collides_batch(*_moved(lo, hi, o, start_lo - u * PUSHER_ROOM), o, hosts.walls, 0.0)
     blocked = np.zeros(len(o), bool)
     checks = max(1, int(np.ceil(length.max() / PUSH_STEP))) if len(o) else 1
+    size = hi[rows, o] - start_lo
+    touched = None if free is None else free.points_in(start_lo, start_lo + size)
     for t in np.linspace(1.0 / checks, 1.0, checks):
         blocked |= collides_batch(*_moved(lo, hi, o, start_lo + t * d), o, hosts.walls)
+        if free is not None:
+            met = free.points_in(start_lo + t * d, start_lo + t * d + size)
+            blocked |= met >= touched + MIN_POINTS
     end_lo, end_hi = _moved(lo, hi, o, start_lo + d)
     x, y = ((end_lo[rows, o] + end_hi[rows, o]) / 2.0)[:, :2].T
     bottom, carrier = settle_batch(

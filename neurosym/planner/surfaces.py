@@ -13,10 +13,23 @@ between the sparse samples of a farthest-point-sampled segment) or open
 surface; open ones are not surface:
 
 - with the camera's pose (scene key ``camera_to_world``) a cell is hidden when
-  the ray from the camera to it passes through another segment's box;
+  another segment's points lie nearer on the ray from the camera to it (the
+  points, not their boxes: a turned wall's box covers much that it hides not);
+  an object, or a part standing on the segment (a bin on a table), hides the
+  surface under and behind it, but what other furniture hides continues the
+  surface only with seen surface on both sides of it (along its row or its
+  column): behind the wall a board hangs on, the board's box goes on but the
+  board does not;
 - without it, when another segment stands on or next to it, closer than
   that segment is tall (the longest shadow a camera above 45 degrees casts);
 - a single empty cell between two surface cells is a sampling gap.
+
+Cells are a few centimetres wide, coarser than where an edge runs: an object
+whose centre is a few millimetres past a turned table's edge sits over a cell
+that holds surface points, and falls when released.  So each surface cell
+also keeps its points' extremes in eight directions (an octagon around what
+it holds; a hidden cell is its whole square), and the object's centre must
+lie :data:`SUPPORT_MARGIN` inside the hull of the surface around it.
 
 Maps are kept relative to the segment's box corner, so they travel with the
 segment's box through a plan (translation only, like every predicted box).
@@ -41,6 +54,16 @@ CELL_PER_SPACING = 1.6
 GRID_MAX = 64
 #: Share of an object's footprint that must lie over surface cells for it to rest there.
 SUPPORT_FRACTION = 0.5
+#: How far (metres) an object's centre must lie inside the surface seen around it.
+SUPPORT_MARGIN = 0.01
+#: Directions whose extreme points stand for a cell's surface (an octagon around them).
+DIRECTIONS = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]])
+#: Angular bin (radians) of the depth the camera saw, splatted from the observed points.
+ANGLE_BIN = np.radians(0.5)
+#: A part whose bottom is this close (metres) to a segment's top stands on it.
+STANDS_ON = 0.02
+#: A point hides what lies this much (metres) farther on its ray, not less.
+OCCLUSION_SLACK = 0.02
 #: Scene key holding the camera's pose (4, 4), when the sensor knows it.
 CAMERA_KEY = "camera_to_world"
 
@@ -51,23 +74,31 @@ class Surfaces:
 
     ``cell`` (S,) is each grid's cell side, ``top`` (S, G, G) marks cells of
     the top surface (x index first), ``count`` (S, G+1, G+1) is the summed-area
-    table of ``top`` so that any footprint's support is four lookups, and
-    ``mapped`` (S,) is false for segments without points, which fall back to
-    their box.
+    table of ``top`` so that any footprint's support is four lookups,
+    ``extremes`` (S, G, G, 8, 2) are each top cell's surface points farthest
+    along :data:`DIRECTIONS` (relative to the box corner), and ``mapped`` (S,)
+    is false for segments without points, which fall back to their box.
     """
 
     cell: np.ndarray
     top: np.ndarray
     count: np.ndarray
+    extremes: np.ndarray
     mapped: np.ndarray
 
     @classmethod
-    def of(cls, scene: Scene) -> Surfaces:
+    def of(cls, scene: Scene, movable: np.ndarray | None = None) -> Surfaces:
+        """The maps of every segment; ``movable`` (S,) says which segments are objects
+        (None: the scene's kinds)."""
+        if movable is None:
+            movable = np.array([k == "object" for k in (scene.kind or [""] * scene.num_segments)])
         boxes = scene.boxes()
         s = scene.num_segments
         eye = camera_eye(scene)
+        view = None if eye is None else View.of(scene, eye)
         cell = np.full(s, CELL_MAX)
         top = np.zeros((s, GRID_MAX, GRID_MAX), bool)
+        extremes = np.zeros((s, GRID_MAX, GRID_MAX, len(DIRECTIONS), 2))
         mapped = np.zeros(s, bool)
         for i in range(s):
             pts = scene.segment_points(i)
@@ -77,10 +108,13 @@ class Surfaces:
             if side is None:
                 continue
             mapped[i] = True
-            cell[i], top[i] = side, _height_map(pts, boxes.lo, boxes.hi, i, side, eye)
+            on = np.asarray(movable, bool) | (np.abs(boxes.lo[:, 2] - boxes.hi[i, 2]) < STANDS_ON)
+            on[i] = False
+            cell[i], top[i] = side, _height_map(pts, boxes.lo, boxes.hi, i, side, view, on)
+            extremes[i] = _extremes(pts, boxes.lo[i], boxes.hi[i], side, top[i])
         count = np.zeros((s, GRID_MAX + 1, GRID_MAX + 1), np.int32)
         count[:, 1:, 1:] = top.cumsum(axis=1).cumsum(axis=2)
-        return cls(cell, top, count, mapped)
+        return cls(cell, top, count, extremes, mapped)
 
     def support(
         self,
@@ -94,8 +128,10 @@ class Surfaces:
 
         ``lo`` (B, S, 3) are the rows' boxes, ``carrier`` (B,) segment indices
         (negative: the floor, which is everywhere).  The cell under the centre
-        must be top surface and :data:`SUPPORT_FRACTION` of the footprint's
-        cells too; segments without a map rest things anywhere on their box.
+        must be top surface, :data:`SUPPORT_FRACTION` of the footprint's
+        cells too, and the centre :data:`SUPPORT_MARGIN` inside the surface
+        around it (:meth:`surrounds`); segments without a map rest things
+        anywhere on their box.
         """
         rows = np.arange(len(carrier))
         c = np.maximum(carrier, 0)
@@ -114,7 +150,31 @@ class Surfaces:
         held = k[c, b[:, 0], b[:, 1]] - k[c, a[:, 0], b[:, 1]] - k[c, b[:, 0], a[:, 1]]
         held = held + k[c, a[:, 0], a[:, 1]]
         ok = centre_ok & (held >= SUPPORT_FRACTION * total)
+        ok &= self.surrounds(c, ci, centre - origin)
         return (carrier < 0) | ~self.mapped[c] | ok
+
+    def surrounds(self, c: np.ndarray, ci: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """(B,) surface points of the 3x3 cells around ``at`` lie all round it.
+
+        ``at`` (B, 2) is relative to segment ``c``'s box corner and lies in
+        cell ``ci``.  A point set surrounds a centre when every quadrant around
+        it holds one of its points; with each point at least
+        :data:`SUPPORT_MARGIN` away along both axes, the whole square of that
+        half-side around the centre lies inside the points' hull.
+        """
+        offsets = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)])
+        near = ci[:, None, :] + offsets[None]  # (B, 9, 2)
+        valid = np.all((near >= 0) & (near < GRID_MAX), axis=2)
+        near = np.clip(near, 0, GRID_MAX - 1)
+        cc = c[:, None]
+        valid &= self.top[cc, near[..., 0], near[..., 1]]
+        rel = self.extremes[cc, near[..., 0], near[..., 1]] - at[:, None, None, :]
+        ok = np.ones(len(c), bool)
+        for sx in (-1.0, 1.0):
+            for sy in (-1.0, 1.0):
+                there = (sx * rel[..., 0] >= SUPPORT_MARGIN) & (sy * rel[..., 1] >= SUPPORT_MARGIN)
+                ok &= np.any(there & valid[..., None], axis=(1, 2))
+        return ok
 
     def cells(self, segment: int, lo: np.ndarray) -> np.ndarray:
         """(N, 2) world (x, y) centres of the segment's top-surface cells, its box at ``lo``."""
@@ -157,13 +217,18 @@ def _cell_side(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float | None:
 
 
 def _height_map(
-    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, i: int, cell: float, eye: np.ndarray | None
+    pts: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    i: int,
+    cell: float,
+    view: View | None,
+    on: np.ndarray,
 ) -> np.ndarray:
-    """(G, G) top-surface cells of segment ``i`` from its points, on cells of side ``cell``."""
-    extent = hi[i, :2] - lo[i, :2]
-    n = np.minimum(np.ceil(extent / cell).astype(int), GRID_MAX)
-    n = np.maximum(n, 1)
-    ij = np.clip(np.floor((pts[:, :2] - lo[i, :2]) / cell).astype(int), 0, n - 1)
+    """(G, G) top-surface cells of segment ``i`` from its points, on cells of side ``cell``;
+    ``on`` (S,) marks the segments that stand on it (objects, parts resting on its top)."""
+    n = _cells_along(lo[i], hi[i], cell)
+    ij = _cell_of(pts[:, :2] - lo[i, :2], cell, n)
     highest = np.full((GRID_MAX, GRID_MAX), -np.inf)
     np.maximum.at(highest, (ij[:, 0], ij[:, 1]), pts[:, 2])
     seen = np.isfinite(highest)
@@ -172,7 +237,14 @@ def _height_map(
     grid[: n[0], : n[1]] = True
     empty = grid & ~seen
     centres = lo[i, :2] + (np.argwhere(empty) + 0.5) * cell
-    hidden = _hidden(centres, hi[i, 2], lo, hi, i, eye)
+    if view is None:
+        hidden = _near_tall(centres, hi[i, 2], lo, hi, i)
+    else:
+        spots = np.column_stack([centres, np.full(len(centres), hi[i, 2])])
+        enclosed = _enclosed(top)[tuple(np.argwhere(empty).T)]
+        beside = ~on
+        beside[i] = False
+        hidden = view.hides(spots, on) | (enclosed & view.hides(spots, beside))
     top[tuple(np.argwhere(empty)[hidden].T)] = True
     gaps = empty & ~top
     between = np.zeros_like(top)
@@ -181,31 +253,122 @@ def _height_map(
     return top | (gaps & between)
 
 
-def _hidden(
-    xy: np.ndarray, z: float, lo: np.ndarray, hi: np.ndarray, i: int, eye: np.ndarray | None
+def _enclosed(seen: np.ndarray) -> np.ndarray:
+    """(G, G) cells with seen surface on both sides along their row or along their column.
+
+    Only such a cell that furniture hides continues the surface: behind a wall
+    that a board is mounted on, the board's box goes on but the board does not.
+    """
+    before = [np.logical_or.accumulate(seen, axis=a) for a in (0, 1)]
+    after = [np.flip(np.logical_or.accumulate(np.flip(seen, a), axis=a), a) for a in (0, 1)]
+    return (before[0] & after[0]) | (before[1] & after[1])
+
+
+def _cells_along(lo: np.ndarray, hi: np.ndarray, cell: float) -> np.ndarray:
+    """(2,) how many cells of side ``cell`` a box's footprint spans along x and y."""
+    return np.clip(np.ceil((hi[:2] - lo[:2]) / cell).astype(int), 1, GRID_MAX)
+
+
+def _cell_of(rel: np.ndarray, cell: float, n: np.ndarray) -> np.ndarray:
+    """(N, 2) the cells of points ``rel`` (relative to the box corner) on an n[0] x n[1] grid."""
+    return np.clip(np.floor(rel / cell).astype(int), 0, n - 1)
+
+
+def _extremes(
+    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray
 ) -> np.ndarray:
-    """(N,) which points (x, y, z) of segment ``i``'s top another segment's box hides."""
+    """(G, G, 8, 2) each top cell's near-top points farthest along :data:`DIRECTIONS`.
+
+    A top cell without such points (hidden, or a sampling gap) stands for its
+    whole square: its corners and side midpoints.  Relative to the box corner.
+    """
+    grid = np.arange(GRID_MAX)
+    square = (DIRECTIONS * 0.5 + 0.5) * cell  # corners and side midpoints of a unit cell
+    out = (np.stack(np.meshgrid(grid, grid, indexing="ij"), axis=-1) * cell)[:, :, None, :]
+    out = np.broadcast_to(out + square[None, None], (GRID_MAX, GRID_MAX, len(DIRECTIONS), 2))
+    out = out.copy()
+    rel = pts[pts[:, 2] >= hi[2] - TOP_TOLERANCE, :2] - lo[:2]
+    ij = _cell_of(rel, cell, _cells_along(lo, hi, cell))
+    keep = top[ij[:, 0], ij[:, 1]]
+    rel, ij = rel[keep], ij[keep]
+    flat = ij[:, 0] * GRID_MAX + ij[:, 1]
+    for k, d in enumerate(DIRECTIONS):
+        # By cell, then along d: each cell's last point is its extreme.
+        order = np.lexsort((rel @ d, flat))
+        last = np.r_[flat[order][1:] != flat[order][:-1], True]
+        pick = order[last]
+        out[ij[pick, 0], ij[pick, 1], k] = rel[pick]
+    return out
+
+
+def _near_tall(xy: np.ndarray, z: float, lo: np.ndarray, hi: np.ndarray, i: int) -> np.ndarray:
+    """(N,) points (x, y, z) of segment ``i``'s top that another segment may hide, camera unknown.
+
+    Within a segment's height of its box (the shadow of a camera above 45 degrees).
+    """
     others = [j for j in range(len(lo)) if j != i and np.isfinite(lo[j, 0])]
     if not len(xy) or not others:
         return np.zeros(len(xy), bool)
     o_lo, o_hi = lo[others], hi[others]
-    if eye is None:
-        tall = np.maximum(o_hi[:, 2] - z, 0.0)
-        below = o_lo[None, :, :2] - xy[:, None]
-        gap = np.maximum(np.maximum(below, xy[:, None] - o_hi[None, :, :2]), 0.0)
-        reach = np.linalg.norm(gap, axis=2)
-        return np.any((reach <= tall[None]) & (o_hi[None, :, 2] > z), axis=1)
-    target = np.column_stack([xy, np.full(len(xy), z)])
-    d = target - eye  # (N, 3); the ray is eye + t * d for t in (0, 1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1 = (o_lo[None] - eye) / d[:, None]
-        t2 = (o_hi[None] - eye) / d[:, None]
-    parallel = np.abs(d)[:, None] < 1e-12
-    inside_slab = (eye >= o_lo[None]) & (eye <= o_hi[None])
-    t_near = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
-    t_far = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    enter, leave = t_near.max(axis=2), t_far.min(axis=2)
-    # A box that holds the point itself (a shelf's frame around its layers) does not hide it.
-    holds = np.all((target[:, None] >= o_lo[None]) & (target[:, None] <= o_hi[None]), axis=2)
-    crosses = (enter <= leave) & (leave > 0.0) & (enter < 1.0 - 1e-6) & ~holds
-    return np.any(crosses, axis=1)
+    tall = np.maximum(o_hi[:, 2] - z, 0.0)
+    below = o_lo[None, :, :2] - xy[:, None]
+    gap = np.maximum(np.maximum(below, xy[:, None] - o_hi[None, :, :2]), 0.0)
+    reach = np.linalg.norm(gap, axis=2)
+    return np.any((reach <= tall[None]) & (o_hi[None, :, 2] > z), axis=1)
+
+
+@dataclass(frozen=True)
+class View:
+    """The observed points as the camera saw them: direction bins and distances.
+
+    A depth image splatted back from the points, so that "is this spot
+    hidden" asks what the camera saw in front of it, per segment.  Azimuths
+    are taken from the points' mean direction, so no scene straddles the
+    angle's wrap.
+    """
+
+    eye: np.ndarray  # (3,)
+    heading: float  # azimuth of the points' mean direction
+    bins: np.ndarray  # (N, 2) azimuth and elevation bins of every point
+    distance: np.ndarray  # (N,)
+    segment: np.ndarray  # (N,)
+
+    @classmethod
+    def of(cls, scene: Scene, eye: np.ndarray) -> View:
+        pts = np.asarray(scene.points, np.float64)
+        mean = pts.mean(axis=0) - eye if len(pts) else np.array([0.0, 1.0, 0.0])
+        heading = float(np.arctan2(mean[1], mean[0]))
+        bins, distance = _direction(pts, eye, heading)
+        return cls(eye, heading, bins, distance, np.asarray(scene.segment))
+
+    def hides(self, targets: np.ndarray, among: np.ndarray) -> np.ndarray:
+        """(M,) a segment of ``among`` (S,) has points nearer the camera along each target's ray.
+
+        Points within one bin of the ray count, so the gaps between sparse
+        points do not let a hidden spot through.
+        """
+        others = np.asarray(among, bool)[self.segment]
+        if not len(targets) or not others.any():
+            return np.zeros(len(targets), bool)
+        bins, distance = _direction(targets, self.eye, self.heading)
+        src, dist = self.bins[others], self.distance[others]
+        lo = np.minimum(src.min(axis=0), bins.min(axis=0)) - 1  # one empty bin on each side
+        shape = tuple(np.maximum(src.max(axis=0), bins.max(axis=0)) - lo + 2)
+        depth = np.full(shape, np.inf)
+        np.minimum.at(depth, tuple((src - lo).T), dist)
+        nearest = depth.copy()
+        for da in (-1, 0, 1):
+            for de in (-1, 0, 1):
+                nearest = np.minimum(nearest, np.roll(depth, (da, de), axis=(0, 1)))
+        a, e = (bins - lo).T
+        return nearest[a, e] < distance - OCCLUSION_SLACK
+
+
+def _direction(pts: np.ndarray, eye: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 2) azimuth (from ``heading``) and elevation bins of points seen from ``eye``, and
+    their distances."""
+    d = pts - eye
+    azimuth = np.angle(np.exp(1j * (np.arctan2(d[:, 1], d[:, 0]) - heading)))
+    elevation = np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1]))
+    bins = np.floor(np.column_stack([azimuth, elevation]) / ANGLE_BIN).astype(np.int64)
+    return bins, np.linalg.norm(d, axis=1)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import plankit
 
@@ -15,6 +17,9 @@ from neurosym.planner.geometric_successor import (
     GeometricSuccessor,
 )
 from neurosym.planner.latent import LearnedModel, model_probabilities
+from neurosym.scene import load_scene
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def learned(domain, discount: bool = True) -> GeometricSuccessor:
@@ -23,12 +28,14 @@ def learned(domain, discount: bool = True) -> GeometricSuccessor:
 
 
 def test_default_model_plans_a_one_step_goal():
-    scene = plankit.flat_scene()
+    # A camera's view of a simulated table (the model was trained on such views, not on
+    # the solid point grids of plankit's scenes).
+    scene = load_scene(EXAMPLES / "table" / "scene.npz")
     successor = learned(plankit.domain())
-    result, _ = plankit.solve(scene, "on(red_box, tray)", successor=successor)
+    result, _ = plankit.solve(scene, "inside(pink_can, bin)", successor=successor)
     assert result.found
     assert [n.action.skill for n in result.plan] == ["pick_place"]
-    assert result.plan[-1].literals[0] >= 0.5
+    assert result.plan[-1].literals[0] >= 0.7
 
 
 def test_placements_into_occupied_space_are_invalid():

@@ -5,56 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from placekit import place_reason
+from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.lang.domain import default_domain
 from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
 from neurosym.planner.surfaces import Surfaces, camera_eye
-from neurosym.scene import Scene, validate
-
-TOP = 0.4
-#: Where a camera in front of and above the furniture is, as a calibration gives it.
-EYE = (0.0, -0.6, 1.2)
-
-
-def grid(x0, x1, y0, y1, z, step=0.01, keep=None) -> np.ndarray:
-    """Points on a horizontal rectangle, ``keep(x, y)`` choosing which (None: all)."""
-    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, step), np.arange(y0, y1 + 1e-9, step))
-    pts = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, z)])
-    return pts if keep is None else pts[keep(pts[:, 0], pts[:, 1])]
-
-
-def cube(lo, hi, step=0.01) -> np.ndarray:
-    """Points on a box's top and its front face (what a camera in front sees of it)."""
-    top = grid(lo[0], hi[0], lo[1], hi[1], hi[2], step)
-    xs, zs = np.meshgrid(np.arange(lo[0], hi[0] + 1e-9, step), np.arange(lo[2], hi[2], step))
-    front = np.column_stack([xs.ravel(), np.full(xs.size, lo[1]), zs.ravel()])
-    return np.concatenate([top, front])
-
-
-def scene(parts: dict[str, tuple[str, str, np.ndarray]], eye=EYE) -> Scene:
-    points = np.concatenate([p for _, _, p in parts.values()])
-    segment = np.concatenate([np.full(len(p), i) for i, (_, _, p) in enumerate(parts.values())])
-    data = {
-        "points": points.astype(np.float32),
-        "segment": segment.astype(np.int32),
-        "names": np.array(list(parts), dtype=np.str_),
-        "kind": np.array([k for k, _, _ in parts.values()], dtype=np.str_),
-        "types": np.array([t for _, t, _ in parts.values()], dtype=np.str_),
-    }
-    if eye is not None:
-        pose = np.eye(4)
-        pose[:3, 3] = eye
-        data["camera_to_world"] = pose
-    return validate(data, "scene.npz")
-
-
-def legs(x0, x1, y0, y1) -> np.ndarray:
-    """A table's legs as a few vertical point columns (they only make the box reach the floor)."""
-    zs = np.arange(0.0, TOP, 0.02)
-    cols = [(x, y) for x in (x0, x1) for y in (y0, y1)]
-    return np.concatenate([np.column_stack([np.full(len(zs), x), np.full(len(zs), y), zs])
-                           for x, y in cols])  # fmt: skip
-
+from neurosym.scene import Scene
 
 BOX_LO, BOX_HI = (-0.02, 0.38, TOP), (0.02, 0.42, TOP + 0.04)
 
@@ -102,6 +58,30 @@ def test_a_recessed_basin_is_no_surface_at_the_rim_height():
         "box": ("object", "box", cube(BOX_LO, BOX_HI)),
     })  # fmt: skip
     assert judge(s, 0.0, 0.6) == "no_surface"
+
+
+def turned_table(yaw: float = np.pi / 6) -> tuple[Scene, np.ndarray]:
+    """A 0.6 x 0.4 top turned by ``yaw`` about (0, 0.6), and its turn (local to world)."""
+    turn = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    local = grid(-0.3, 0.3, -0.2, 0.2, TOP)
+    top = np.column_stack([local[:, :2] @ turn.T + (0.0, 0.6), local[:, 2]])
+    s = scene({
+        "table": ("environment", "support", np.concatenate([top, legs(-0.2, 0.2, 0.45, 0.75)])),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    })  # fmt: skip
+    return s, turn
+
+
+def test_a_centre_just_past_a_turned_edge_is_no_surface():
+    # The cell under the centre holds surface points, but the edge runs through it.
+    s, turn = turned_table()
+    past = turn @ (0.1, 0.205) + (0.0, 0.6)
+    surfaces = Surfaces.of(s)
+    b = s.boxes()
+    cell = np.floor((past - b.lo[0, :2]) / surfaces.cell[0]).astype(int)
+    assert surfaces.top[0, cell[0], cell[1]]
+    assert judge(s, *past) == "no_surface"
+    assert judge(s, *(turn @ (0.1, 0.18) + (0.0, 0.6))) == ""  # 2 cm inside the edge
 
 
 def test_a_surface_hidden_behind_an_object_still_carries():
@@ -155,3 +135,27 @@ def test_the_camera_pose_must_be_a_matrix():
     s.extra["camera_to_world"] = np.zeros(3)
     with pytest.raises(Exception, match="camera_to_world.*4x4"):
         camera_eye(s)
+
+
+def test_a_turned_boards_box_behind_its_wall_is_no_surface():
+    # A board hung on a wall, both turned: the board's box reaches behind the wall, where
+    # the camera sees nothing (the wall hides it) and there is no board.
+    c, si = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    turn = np.array([[c, -si], [si, c]])
+
+    def place(local: np.ndarray) -> np.ndarray:
+        return np.column_stack([local[:, :2] @ turn.T + (0.0, 0.6), local[:, 2]])
+
+    board = place(grid(-0.3, 0.3, -0.1, 0.1, TOP))
+    xs, zs = np.meshgrid(np.arange(-0.4, 0.4 + 1e-9, 0.01), np.arange(0.0, 0.9, 0.01))
+    panel = place(np.column_stack([xs.ravel(), np.full(xs.size, 0.11), zs.ravel()]))
+    s = scene({
+        "board": ("environment", "support", board),
+        "panel": ("environment", "frame", panel),
+        "box": ("object", "box", cube((0.5, 0.3, 0.0), (0.54, 0.34, 0.04))),
+    })  # fmt: skip
+    behind = turn @ (-0.2, 0.2) + (0.0, 0.6)
+    b = s.boxes()
+    assert np.all(b.lo[0, :2] < behind) and np.all(behind < b.hi[0, :2])  # in the board's box
+    assert judge(s, *behind) == "no_surface"
+    assert judge(s, 0.0, 0.6) == ""  # on the board
