@@ -12,6 +12,13 @@ Each task's result is one JSON file, written when the task finishes, named
 after the task and stamped with the task's fingerprint and the
 configuration: a rerun skips what is done, and a result never silently
 belongs to another task set or configuration.
+
+The world is rebuilt from the task's scene, camera included (it travels in
+the scene's ``sim`` record), so a task drawn with another camera range is
+seen from its own pose; a task made with the noisy sensor is re-observed
+through it in the closed loop (:meth:`neurosym.bench.tasks.Task.observer`,
+seeded with the configuration's seed).  The goal itself is checked on full
+geometry either way.
 """
 
 from __future__ import annotations
@@ -45,7 +52,7 @@ from neurosym.scene import Scene, load_scene
 from neurosym.sim.execute import execute_plan, goal_achieved
 from neurosym.sim.labels import Labels
 from neurosym.sim.proposals import execute_step
-from neurosym.sim.scenes import observe, world_from_scene
+from neurosym.sim.scenes import world_from_scene
 from neurosym.sim.skills import SkillResult
 
 RESULT_FORMAT = "neurosym.bench-result/1"
@@ -251,6 +258,7 @@ def _closed_loop(
     memory = ObjectMemory() if config.memory else None
     if memory is not None:
         memory.update([], {}, scene)
+    observe = task.observer(config.seed)  # the task's sensor; the camera is the world's
     with world_from_scene(scene) as world:
         _, labels = observe(world)
         view = scene if memory is None else memory.augment(scene)

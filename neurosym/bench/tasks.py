@@ -22,6 +22,18 @@ boundedly.  Everything is drawn from one generator per task, seeded with
 (set seed, k, index, attempt), so a task set is a pure function of its
 settings.
 
+What the worlds are drawn from can differ from what a model was trained on,
+so that planning is measured on worlds it never saw: ``camera`` names a
+:data:`neurosym.sim.camera.CAMERA_RANGES` preset, ``library`` a
+:data:`neurosym.sim.objects.LIBRARIES` entry, and ``noise`` renders every
+observation through the realistic sensor (:class:`neurosym.sim.noise.SensorNoise`,
+drawn from a generator of its own, so the skills drawn do not depend on it).
+The world's camera travels in the scene's ``sim`` record, so everything that
+rebuilds the world from the task (replay, ``neurosym eval``) sees it from the
+same pose; a noisy task's ``meta.json`` says so, and the closed loop of
+``neurosym eval`` then re-observes through the same sensor.  The defaults draw
+exactly the tasks they always drew.
+
 Files per task, ordinary enough for any planner: ``scene.npz`` (the first
 observation, with its ``sim`` key), ``goal.g``, ``witness.json`` (a
 plan.json) and ``meta.json``; the set's ``tasks.json`` indexes them.
@@ -39,6 +51,7 @@ import time
 from collections.abc import Callable
 from contextlib import closing
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -54,9 +67,12 @@ from neurosym.plan import Plan, PlanStep, load_plan, save_plan
 from neurosym.planner.choices import Choice, ChoiceGenerator
 from neurosym.relations import RELATIONS, relation_tensor
 from neurosym.scene import Scene, load_scene, save_scene, scene_arrays
+from neurosym.sim.camera import CAMERA_RANGES, camera_range
 from neurosym.sim.execute import execute_plan, goal_achieved
 from neurosym.sim.furniture import FAMILIES
 from neurosym.sim.labels import Labels
+from neurosym.sim.noise import SensorNoise
+from neurosym.sim.objects import LIBRARIES
 from neurosym.sim.placement import free_spot
 from neurosym.sim.proposals import execute_step, random_skill, skill_step
 from neurosym.sim.scenes import NUM_OBJECTS, generate_world, observe, world_from_scene
@@ -86,12 +102,26 @@ TASK_TIME_LIMIT = 300.0
 TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
 #: A task id names its folder and its result file, so it is one plain path part.
 TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*\Z")
+#: What the worlds of a set made before these settings existed were drawn with.
+DEFAULT_WORLDS = {"camera": "default", "library": "classic", "noise": False}
+
+#: Observes a world: the scene and labels of :func:`neurosym.sim.scenes.observe`.
+Observer = Callable[[World], tuple[Scene, Labels]]
+
+
+def task_observer(noise: bool, seed: list[int]) -> Observer:
+    """Clean observations, or the realistic sensor's drawn from a generator seeded with
+    ``seed`` (its own: the other draws do not change with the noise)."""
+    if not noise:
+        return observe
+    return partial(observe, noise=SensorNoise(), rng=np.random.default_rng(seed))
 
 
 @dataclass(frozen=True)
 class TaskSettings:
     """What a task set is a function of: plan lengths, tasks per length, environments,
-    object split and seed."""
+    object split, seed and task family, and what the worlds are drawn with: camera range,
+    object library and sensor (see the module docstring)."""
 
     ks: tuple[int, ...]
     n: int
@@ -99,6 +129,9 @@ class TaskSettings:
     split: str = "heldout"
     seed: int = 0
     family: str = "mixed"
+    camera: str = "default"
+    library: str = "classic"
+    noise: bool = False
 
     def __post_init__(self) -> None:
         """Settings come from the command line: one readable error for each kind of mistake."""
@@ -131,6 +164,23 @@ class TaskSettings:
             raise NeurosymError(
                 f"unknown task family {self.family!r}; expected {' or '.join(TASK_FAMILIES)}."
             )
+        if not isinstance(self.camera, str) or self.camera not in CAMERA_RANGES:
+            raise NeurosymError(
+                f"unknown camera range {self.camera!r}; expected one of {', '.join(CAMERA_RANGES)}."
+            )
+        if not isinstance(self.library, str) or self.library not in LIBRARIES:
+            raise NeurosymError(
+                f"unknown object library {self.library!r}; expected {' or '.join(LIBRARIES)}."
+            )
+        if not isinstance(self.noise, bool):
+            raise NeurosymError(
+                f"noise must be true or false (the realistic sensor or clean views), "
+                f"got {self.noise!r}."
+            )
+
+    def worlds(self) -> dict:
+        """What the worlds are drawn with: camera range, object library, sensor noise."""
+        return {"camera": self.camera, "library": self.library, "noise": self.noise}
 
     def as_json(self) -> dict:
         return {
@@ -140,6 +190,7 @@ class TaskSettings:
             "objects": self.split,
             "seed": self.seed,
             "family": self.family,
+            **self.worlds(),
         }
 
     @classmethod
@@ -152,6 +203,8 @@ class TaskSettings:
                 data["objects"],
                 data["seed"],
                 data.get("family", "mixed"),  # sets made before families were mixed
+                # sets made before these settings drew the original worlds
+                *(data.get(key, default) for key, default in DEFAULT_WORLDS.items()),
             )
         except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise NeurosymError(f"{where}: malformed task-set settings ({exc!r}).") from None
@@ -171,7 +224,8 @@ class TaskSettings:
 
 @dataclass(frozen=True)
 class Task:
-    """One task as it lies in its folder."""
+    """One task as it lies in its folder; ``camera``, ``library`` and ``noise`` are what its
+    world was drawn and observed with (:class:`TaskSettings`)."""
 
     id: str
     k: int
@@ -180,6 +234,9 @@ class Task:
     split: str
     literals: tuple[str, ...]
     folder: Path
+    camera: str = "default"
+    library: str = "classic"
+    noise: bool = False
 
     @property
     def scene_path(self) -> Path:
@@ -193,11 +250,26 @@ class Task:
     def witness_path(self) -> Path:
         return self.folder / "witness.json"
 
+    def worlds(self) -> dict:
+        """What the task's world was drawn and observed with (as :meth:`TaskSettings.worlds`)."""
+        return {"camera": self.camera, "library": self.library, "noise": self.noise}
+
+    def observer(self, seed: int = 0) -> Observer:
+        """How to observe the task's world again: its sensor, noisy if the task was.
+
+        The camera is the world's own (it travels in the scene's ``sim`` record);
+        a noisy sensor draws from a generator of (``seed``, the task's world seed).
+        """
+        return task_observer(self.noise, [seed, self.seed, 3])
+
     def fingerprint(self) -> str:
         """Hash of the scene's arrays and the goal text: a result belongs to exactly these.
 
         Arrays, not file bytes: a zip archive stamps its members with the time
         of writing, so the same task made twice differs in bytes only there.
+        Worlds drawn with other than the default camera, library or sensor are
+        hashed too (the sensor decides what the closed loop sees); the
+        defaults add nothing, so results of older sets keep their fingerprints.
         """
         h = hashlib.sha256()
         arrays = scene_arrays(load_scene(self.scene_path))
@@ -206,6 +278,8 @@ class Task:
             h.update(f"{key}:{a.dtype.str}:{a.shape}".encode())
             h.update(a.tobytes())
         h.update(self.goal_path.read_bytes())
+        if self.worlds() != DEFAULT_WORLDS:
+            h.update(json.dumps(self.worlds(), sort_keys=True).encode())
         return h.hexdigest()[:16]
 
     def index_entry(self) -> dict:
@@ -328,6 +402,7 @@ def _witness_step(
     eligible: set[str],
     others: list[int],
     family: str,
+    look: Observer,
 ) -> tuple[World, _Draft | None]:
     """Try proposals until one is purposeful and keeps every earlier step purposeful.
 
@@ -349,7 +424,7 @@ def _witness_step(
         ):
             continue
         if execute_step(world, proposal).ok:
-            grown = draft.extended(proposal, *observe(world))
+            grown = draft.extended(proposal, *look(world))
             moved = [names.index(s.object) for s in grown.steps]
             if all(_achieved_by(grown, j + 1, o, others) for j, o in enumerate(moved)) and (
                 family != "one_support" or _on_shared_support(grown, others)
@@ -399,12 +474,18 @@ def _attempt(
     settings: TaskSettings,
     rng: np.random.Generator,
     domain: Domain,
+    look: Observer,
 ) -> tuple[Scene, list[PlanStep], list[_Candidate], list[Labels], int]:
-    """One world seed: the scene, witness, chosen literals, states and seed, or _Rejected."""
+    """One world seed: the scene, witness, chosen literals, states and seed, or _Rejected.
+
+    ``look`` observes (the set's sensor); the world is drawn with the set's camera
+    range and object library.
+    """
     world_seed = int(rng.integers(2**31 - 1))
     count = int(rng.integers(max(k, NUM_OBJECTS[0]), max(k, NUM_OBJECTS[1]) + 1))
-    with generate_world(env, world_seed, settings.split, count) as world:
-        scene, first = observe(world)
+    span = camera_range(settings.camera)
+    with generate_world(env, world_seed, settings.split, count, span, settings.library) as world:
+        scene, first = look(world)
     names = scene.names
     observed = scene.observed
     eligible = {
@@ -423,7 +504,7 @@ def _attempt(
     try:
         for j in range(k):
             world, grown = _witness_step(
-                world, draft, rng, domain, choices, eligible, others, settings.family
+                world, draft, rng, domain, choices, eligible, others, settings.family, look
             )
             if grown is None:
                 raise _Rejected(f"no purposeful step {j + 1} in {STEP_TRIES} tries")
@@ -490,8 +571,11 @@ def make_task(settings: TaskSettings, slot: Slot) -> tuple[Task, dict[str, bytes
             if time.perf_counter() > deadline:
                 break
             rng = np.random.default_rng(np.random.SeedSequence([settings.seed, k, index, attempt]))
+            look = task_observer(settings.noise, [settings.seed, k, index, attempt, 1])
             try:
-                scene, steps, chosen, labels, world_seed = _attempt(k, env, settings, rng, domain)
+                scene, steps, chosen, labels, world_seed = _attempt(
+                    k, env, settings, rng, domain, look
+                )
             except _Rejected as why:
                 reasons[str(why)] = reasons.get(str(why), 0) + 1
                 continue
@@ -513,6 +597,7 @@ def make_task(settings: TaskSettings, slot: Slot) -> tuple[Task, dict[str, bytes
                 "env": env,
                 "seed": world_seed,
                 "split": settings.split,
+                **settings.worlds(),
                 "index": index,
                 "attempt": attempt,
                 "literals": literals,
@@ -527,14 +612,29 @@ def make_task(settings: TaskSettings, slot: Slot) -> tuple[Task, dict[str, bytes
             }
             write_text(tmp / "meta.json", json.dumps(meta, indent=1) + "\n")
             files = {name: (tmp / name).read_bytes() for name in TASK_FILES}
-            task = Task(task_id, k, env, world_seed, settings.split, tuple(literals), Path(task_id))
+            task = Task(
+                task_id,
+                k,
+                env,
+                world_seed,
+                settings.split,
+                tuple(literals),
+                Path(task_id),
+                **settings.worlds(),
+            )
             return task, files
     summary = "; ".join(f"{why} ({n}x)" for why, n in sorted(reasons.items())) or "out of time"
+    worlds = "" if settings.worlds() == DEFAULT_WORLDS else f", {_worlds_text(settings)}"
     raise NeurosymError(
-        f"could not make {task_id} ({k} steps, {env}, {settings.split} objects) from "
+        f"could not make {task_id} ({k} steps, {env}, {settings.split} objects{worlds}) from "
         f"{SEED_ATTEMPTS} world seeds within {TASK_TIME_LIMIT:.0f} s: {summary}. Ask for "
         "shorter plans or another environment."
     )
+
+
+def _worlds_text(settings: TaskSettings) -> str:
+    sensor = "noisy" if settings.noise else "clean"
+    return f"{settings.camera} camera, {settings.library} library, {sensor} sensor"
 
 
 def write_task(out: Path, task: Task, files: dict[str, bytes]) -> Task:
@@ -561,7 +661,16 @@ def _read_json(path: Path) -> dict:
 
 
 def _task_from_meta(folder: Path, meta: dict) -> Task:
+    """The task a meta.json describes; one of a set made before the camera, library and
+    sensor were settings has the original ones."""
+    worlds = {key: meta.get(key, default) for key, default in DEFAULT_WORLDS.items()}
     try:
+        if worlds["camera"] not in tuple(CAMERA_RANGES):
+            raise ValueError(f"unknown camera range {worlds['camera']!r}")
+        if worlds["library"] not in LIBRARIES:
+            raise ValueError(f"unknown object library {worlds['library']!r}")
+        if not isinstance(worlds["noise"], bool):
+            raise ValueError(f"noise is {worlds['noise']!r}, not true or false")
         return Task(
             str(meta["id"]),
             int(meta["k"]),
@@ -570,6 +679,9 @@ def _task_from_meta(folder: Path, meta: dict) -> Task:
             str(meta["split"]),
             tuple(str(x) for x in meta["literals"]),
             folder,
+            worlds["camera"],
+            worlds["library"],
+            worlds["noise"],
         )
     except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise NeurosymError(f"{folder / 'meta.json'}: malformed task record ({exc!r}).") from None
@@ -580,9 +692,11 @@ def _finished(folder: Path, settings: TaskSettings, task_id: str, k: int, env: s
     if not all((folder / f).is_file() for f in TASK_FILES):
         return None
     meta = _read_json(folder / "meta.json")
-    if meta.get("settings") != settings.as_json():
+    recorded = meta.get("settings")
+    # read back, so that a task written before the newer settings existed matches their defaults
+    if not isinstance(recorded, dict) or TaskSettings.from_json(recorded, str(folder)) != settings:
         raise NeurosymError(
-            f"{folder} holds a task of another task set ({meta.get('settings')!r}); use another "
+            f"{folder} holds a task of another task set ({recorded!r}); use another "
             "--out folder, or the same settings to finish the set."
         )
     task = _task_from_meta(folder, meta)

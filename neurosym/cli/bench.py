@@ -18,6 +18,10 @@ from neurosym.errors import NeurosymError
 from neurosym.outputs import check_outputs
 
 FAMILIES = ("shelf", "table", "drawer")
+#: neurosym.sim.camera.CAMERA_RANGES and neurosym.sim.objects.LIBRARIES, named here so that
+#: building the parser imports no simulator (a test keeps them equal).
+CAMERAS = ("default", "wide", "heldout")
+LIBRARIES = ("classic", "extended")
 
 
 def _ints(text: str) -> tuple[int, ...]:
@@ -62,6 +66,29 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="mixed",
         help="mixed: any skill and purposeful literal per step; one_support: every step puts "
         "its object on or into the same support",
+    )
+    t.add_argument(
+        "--camera",
+        choices=CAMERAS,
+        default="default",
+        help="camera range the worlds are seen from: default (the original narrow one), wide "
+        "(training range of a head or wrist camera) or heldout (disjoint from wide); "
+        "docs/ARCHITECTURE.md has the numbers",
+    )
+    t.add_argument(
+        "--library",
+        choices=LIBRARIES,
+        default="classic",
+        help="object library: classic (the shipped model's; default) or extended (adds "
+        "random_urdfs meshes, bars, thin plates, tall bottles, small and large cubes)",
+    )
+    t.add_argument(
+        "--noise",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="observe through the realistic sensor model (depth noise, dropped pixels, ragged "
+        "masks, cleaned as from-rgbd cleans), in the task's scene and in eval's closed loop; "
+        "--no-noise for exact views (default: off)",
     )
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--out", required=True, help="task-set folder")
@@ -129,7 +156,17 @@ def run_tasks(args: argparse.Namespace) -> int:
     from neurosym.bench.tasks import TaskSettings, generate_tasks
 
     check_outputs([], {}, folders={"--out": args.out})
-    settings = TaskSettings(args.k, args.n, args.env, args.objects, args.seed, args.family)
+    settings = TaskSettings(
+        args.k,
+        args.n,
+        args.env,
+        args.objects,
+        args.seed,
+        args.family,
+        camera=args.camera,
+        library=args.library,
+        noise=args.noise,
+    )
     with (
         open_engine(args.workers, args.ray) as engine,
         RunSummary(engine, "tasks", args.quiet) as run,
@@ -181,7 +218,8 @@ def run_eval(args: argparse.Namespace) -> int:
     if out.suffix != ".json":
         raise NeurosymError(f"--out {out}: the summary is JSON; give a path ending in .json.")
     check_outputs(
-        [args.tasks], {"--out": out, "chart": out.with_suffix(".png")},
+        [args.tasks],
+        {"--out": out, "chart": out.with_suffix(".png")},
         folders={"results": out.with_suffix("")},
     )
     with (

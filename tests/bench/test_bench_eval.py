@@ -5,13 +5,19 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from neurosym.bench import evaluate as evaluate_module
+from neurosym.bench import tasks as tasks_module
 from neurosym.bench.evaluate import CATEGORIES, EvalConfig, TaskResult, evaluate
 from neurosym.bench.report import plot_success, success_table, summarize, wilson
 from neurosym.cli import main
 from neurosym.errors import NeurosymError
+from neurosym.scene import load_scene
+from neurosym.sim.executor import SimExecutor
+from neurosym.sim.noise import SensorNoise
+from neurosym.sim.scenes import world_from_scene
 
 ORACLE = EvalConfig(model="oracle", planner="best-first")
 
@@ -96,6 +102,38 @@ def test_closed_loop_oracle_solves_one_task(tiny_tasks, tmp_path, memory):
     (result,) = evaluate(one, config, tmp_path)
     assert result.success, (result.category, result.failed_literals, result.error)
     assert result.plans == result.steps_executed + 1  # one plan per step, one that finds it done
+
+
+def test_closed_loop_sees_a_task_through_its_camera_and_sensor(unseen_tasks, tmp_path, monkeypatch):
+    """A held-out-camera, noisy task is re-observed from its camera through the noisy sensor."""
+    seen = []
+    real = tasks_module.observe
+
+    def spy(world, noise=None, rng=None):
+        seen.append((world.camera, noise is not None))
+        return real(world, noise, rng)
+
+    monkeypatch.setattr(tasks_module, "observe", spy)
+    (task,) = unseen_tasks.tasks
+    with world_from_scene(load_scene(task.scene_path)) as world:
+        camera = world.camera  # the camera the task's scene was taken with
+    (result,) = evaluate(unseen_tasks, EvalConfig(model="oracle", closed_loop=True), tmp_path)
+    assert result.category != "error", result.error
+    assert len(seen) == 1 + result.steps_executed >= 2
+    assert all(c == camera and noisy for c, noisy in seen)
+
+
+def test_the_closed_loop_executor_sees_through_the_task_s_camera_and_sensor(unseen_tasks):
+    """neurosym.closed_loop's simulator (SimExecutor): the scene's camera, the noise if asked."""
+    scene = load_scene(unseen_tasks.tasks[0].scene_path)
+    pose = scene.extra["camera_to_world"]
+    with SimExecutor.from_scene(scene) as exact:
+        clean = exact.observe()
+    with SimExecutor.from_scene(scene, SensorNoise(), np.random.default_rng(0)) as noisy:
+        seen = noisy.observe()
+    assert np.array_equal(clean.extra["camera_to_world"], pose)
+    assert np.array_equal(seen.extra["camera_to_world"], pose)
+    assert seen.points.shape != clean.points.shape or not np.allclose(seen.points, clean.points)
 
 
 def test_wilson_interval():

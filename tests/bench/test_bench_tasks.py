@@ -4,19 +4,29 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
+from dataclasses import replace
 
+import numpy as np
 import pytest
-from benchkit import TINY
+from benchkit import TINY, UNSEEN
 from datakit import task_snapshot
 
 from neurosym.bench.tasks import TaskSettings, generate_tasks, load_tasks
+from neurosym.cli import bench as bench_cli
 from neurosym.cli import main
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import default_domain
 from neurosym.lang.goal import load_goal
 from neurosym.plan import Plan, load_plan
 from neurosym.scene import load_scene
+from neurosym.sim.camera import CAMERA_RANGES, pinhole
 from neurosym.sim.execute import execute_plan, goal_achieved
+from neurosym.sim.objects import LIBRARIES
+from neurosym.sim.scenes import observe, world_from_scene
+
+#: The settings that say what the worlds were drawn with, and their defaults.
+WORLD_KEYS = ("camera", "library", "noise")
 
 
 def test_index_and_files_describe_each_task(tiny_tasks):
@@ -94,6 +104,10 @@ def test_rerun_keeps_finished_tasks_and_refuses_another_set(tiny_tasks):
         ({"envs": ("kitchen",)}, "unknown environment"),
         ({"split": "all"}, "unknown object split"),
         ({"seed": -1}, "seed must be"),
+        ({"camera": "top"}, "unknown camera range 'top'; expected one of default, wide, heldout"),
+        ({"camera": ["heldout"]}, "unknown camera range"),
+        ({"library": "ycb"}, "unknown object library 'ycb'; expected classic or extended"),
+        ({"noise": "yes"}, "noise must be true or false"),
     ],
 )
 def test_bad_settings_are_one_readable_error(kwargs, message):
@@ -128,3 +142,103 @@ def test_one_support_tasks_put_every_object_on_the_same_support(tmp_path):
     (support,) = supports
     assert all(lit.endswith(f", {support})") for lit in task.literals)
     assert tasks.settings.family == "one_support"
+
+
+def test_unseen_worlds_are_recorded_and_seen_from_their_own_camera(unseen_tasks, tmp_path):
+    """--camera heldout --library extended --noise: valid tasks, recorded, from another pose."""
+    (task,) = unseen_tasks.tasks
+    worlds = {"camera": "heldout", "library": "extended", "noise": True}
+    assert task.worlds() == worlds
+    meta = json.loads((task.folder / "meta.json").read_text())
+    index = json.loads((unseen_tasks.folder / "tasks.json").read_text())
+    assert {key: meta[key] for key in WORLD_KEYS} == worlds
+    assert meta["settings"] == index["settings"] == UNSEEN.as_json()
+    assert load_tasks(unseen_tasks.folder) == unseen_tasks
+    domain = default_domain()
+    scene = load_scene(task.scene_path)
+    goal = load_goal(task.goal_path, scene, domain)
+    assert all(scene.observed[i] for lit in goal.literals for i in lit.args)
+    execution = execute_plan(scene, load_plan(str(task.witness_path), domain, scene.names))
+    assert execution.completed and goal_achieved(goal, domain, execution.after)[0]
+    # The same seed with the default camera, library and sensor: the camera is elsewhere.
+    plain = replace(UNSEEN, camera="default", library="classic", noise=False)
+    (other,) = generate_tasks(tmp_path / "plain", plain).tasks
+    pose = scene.extra["camera_to_world"]
+    assert not np.allclose(pose, load_scene(other.scene_path).extra["camera_to_world"])
+    # The world rebuilt from the task (replay, eval) is seen from the task's camera, and the
+    # scene is the noisy sensor's view, not the exact one.
+    with world_from_scene(scene) as world:
+        assert np.allclose(pinhole(world.camera)[1], pose)
+        exact, _ = observe(world)
+    assert np.array_equal(exact.extra["camera_to_world"], pose)
+    assert exact.points.shape != scene.points.shape or not np.allclose(exact.points, scene.points)
+    # A result of the noisy task is not a result of the same files read as a clean one.
+    assert task.fingerprint() != replace(task, noise=False).fingerprint()
+    with pytest.raises(NeurosymError, match="another task set"):
+        generate_tasks(unseen_tasks.folder, plain)
+
+
+def test_cli_makes_the_unseen_set(unseen_tasks, tmp_path, capsys):
+    out = tmp_path / "cli"
+    args = ["--k", "1", "--n", "1", "--env", "table", "--seed", "3", "--out", str(out)]
+    world = ["--camera", "heldout", "--library", "extended", "--noise", "--quiet"]
+    assert main(["tasks", *args, *world]) == 0
+    assert task_snapshot(out) == task_snapshot(unseen_tasks.folder)
+    assert load_tasks(out).settings == UNSEEN
+    # the same folder with other world settings is another set
+    assert main(["tasks", *args, "--quiet"]) == 2
+    assert "holds another task set" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag, value", [("--camera", "top"), ("--library", "ycb")])
+def test_cli_refuses_unknown_world_settings_with_exit_2(tmp_path, capsys, flag, value):
+    with pytest.raises(SystemExit) as stop:
+        main(["tasks", "--k", "1", "--n", "1", flag, value, "--out", str(tmp_path / "t")])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument {flag}: invalid choice: '{value}'" in err
+    assert not (tmp_path / "t").exists()
+
+
+def test_cli_choices_are_the_simulator_s():
+    """The parser names them itself, so that building it imports no simulator."""
+    assert bench_cli.CAMERAS == tuple(CAMERA_RANGES)
+    assert bench_cli.LIBRARIES == LIBRARIES
+
+
+def test_sets_made_before_the_world_settings_load_as_the_defaults(tiny_tasks, tmp_path):
+    old = tmp_path / "old"
+    shutil.copytree(tiny_tasks.folder, old)
+    index = json.loads((old / "tasks.json").read_text())
+    for key in WORLD_KEYS:
+        del index["settings"][key]
+    (old / "tasks.json").write_text(json.dumps(index))
+    for task in tiny_tasks.tasks:
+        path = old / task.id / "meta.json"
+        meta = json.loads(path.read_text())
+        for key in WORLD_KEYS:
+            del meta[key], meta["settings"][key]
+        path.write_text(json.dumps(meta))
+    loaded = load_tasks(old)
+    assert loaded.settings == TINY
+    assert [replace(t, folder=tiny_tasks.folder / t.id) for t in loaded.tasks] == list(
+        tiny_tasks.tasks
+    )
+    assert [t.fingerprint() for t in loaded.tasks] == [t.fingerprint() for t in tiny_tasks.tasks]
+    # Finishing such a set keeps its tasks and writes the settings out in full.
+    stamps = {t.id: os.stat(t.folder / "meta.json").st_mtime_ns for t in loaded.tasks}
+    again = generate_tasks(old, TINY)
+    assert {t.id: os.stat(t.folder / "meta.json").st_mtime_ns for t in again.tasks} == stamps
+    assert json.loads((old / "tasks.json").read_text())["settings"] == TINY.as_json()
+
+
+@pytest.mark.parametrize(
+    "key, value", [("camera", "top"), ("library", ["extended"]), ("noise", "yes")]
+)
+def test_a_task_record_with_unknown_world_settings_is_refused(tiny_tasks, tmp_path, key, value):
+    broken = tmp_path / "set"
+    shutil.copytree(tiny_tasks.folder, broken)
+    path = broken / "task_0001" / "meta.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), key: value}))
+    with pytest.raises(NeurosymError, match=f"meta.json: malformed task record.*{key}"):
+        load_tasks(broken)
