@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-slow fuzz bench bench-planning model lint clean
+.PHONY: setup demo test test-slow fuzz bench bench-planning model model-wide lint clean
 
 setup: $(STAMP)
 
@@ -60,6 +60,20 @@ model: setup
 	mkdir -p neurosym/models/default
 	cp runs/erdt/config.json runs/erdt/model.safetensors runs/erdt/metrics.json \
 		neurosym/models/default/
+
+# The model trained on diverse, noisy worlds (benchmarks/models/erdt_wide; RESULTS.md,
+# "Generalisation"): the original and procedural furniture except proc_desk (held out),
+# the wide camera range, the extended object library, the noisy sensor.
+WIDE_ENVS := shelf,table,drawer,proc_shelf,proc_cabinet,proc_table,proc_boards
+model-wide: setup
+	$(BIN)/neurosym collect --env $(WIDE_ENVS) --episodes 2400 --steps 4 \
+		--out data/wide --workers 2 --seed 0 --camera wide --library extended \
+		--heldout-family proc_desk --noise
+	$(BIN)/neurosym train --data data/wide --arch erdt --out runs/erdt_wide --epochs 40 \
+		--patience 5 --threads 1 --model-json '$(MODEL_JSON)' --time-limit 2700
+	mkdir -p benchmarks/models/erdt_wide
+	cp runs/erdt_wide/config.json runs/erdt_wide/model.safetensors \
+		runs/erdt_wide/metrics.json benchmarks/models/erdt_wide/
 
 lint: setup
 	$(BIN)/ruff check neurosym tests benchmarks

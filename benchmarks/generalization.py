@@ -1,27 +1,34 @@
 """Generalisation splits: relation F1 of the shipped models on worlds they never saw.
 
-Collects five small datasets, one per split, each from its own seed (noise model on,
-as `neurosym collect` does by default), and evaluates the shipped default
-eRDTransformer (neurosym/models/default) and the eRD-GNN baseline
-(benchmarks/models/gnn) on every episode of each, with `neurosym evaluate-model`'s
-metrics (`neurosym.model.evaluate`):
+Collects small datasets, one per split, each from its own seed (noise model on, as
+`neurosym collect` does by default), and evaluates four models on every episode of
+each, with `neurosym evaluate-model`'s metrics (`neurosym.model.evaluate`): the shipped
+default eRDTransformer (neurosym/models/default) and its eRD-GNN baseline
+(benchmarks/models/gnn), trained on the original worlds, and the same two networks
+trained on diverse, noisy worlds (`make model-wide`: benchmarks/models/erdt_wide and
+gnn_wide), plus any `--compare` models.  The splits are relative to what
+`make model-wide` trains on (`TRAIN_ENVS`, the `wide` camera range, the extended
+library's training objects):
 
 | split | furniture | camera | objects |
 | --- | --- | --- | --- |
-| in distribution | shelf, table, drawer | default | classic, training split |
-| held-out family | the held-out family | default | classic, training split |
-| held-out camera | shelf, table, drawer | heldout | classic, training split |
-| held-out objects | shelf, table, drawer | default | extended, held-out split |
+| original worlds | shelf, table, drawer | default | classic, training split |
+| in distribution | the training families | wide | extended, training split |
+| held-out family | the held-out family | wide | extended, training split |
+| held-out camera | the training families | heldout | extended, training split |
+| held-out objects | the training families | wide | extended, held-out split |
 | all three | the held-out family | heldout | extended, held-out split |
 
-"In distribution" is the shipped models' own training distribution (the original
-families, the narrow default camera, the classic training objects).  Each split's
-command line is printed, so a dataset can be made again with `neurosym collect`.
-Also times one noisy observation at 320x240 and at 640x480 (the camera ranges' extremes)
-to show what larger images cost a collection.
+"Original worlds" is what the shipped default was trained on (and the worlds of the
+project's planning benchmark); its camera, 1.25 m high, lies in the held-out range.  Each
+split's command line is printed, so a dataset can be made again with `neurosym
+collect`; a folder that already holds a split's data is reused.  Also times one noisy
+observation at 320x240 and at 640x480 (the camera ranges' extremes) to show what larger
+images cost a collection.
 
-    .venv/bin/python benchmarks/generalization.py [--episodes 150] [--steps 3]
-        [--workers 2] [--seed 1300] [--heldout-family proc_desk] [--out data/generalization]
+    .venv/bin/python benchmarks/generalization.py [--episodes 100] [--steps 3]
+        [--workers 2] [--heldout-family proc_desk] [--out data/generalization100]
+        [--compare NAME=DIR ...]
 """
 
 from __future__ import annotations
@@ -46,39 +53,57 @@ from neurosym.sim.noise import SensorNoise
 from neurosym.sim.scenes import generate_world, observe
 
 ORIGINAL = ("shelf", "table", "drawer")
-MODELS = {"erdt (default)": default_model_dir(), "gnn": Path("benchmarks/models/gnn")}
+#: The families `make model-wide` collects (the Makefile's WIDE_ENVS).
+TRAIN_ENVS = ("shelf", "table", "drawer", "proc_shelf", "proc_cabinet", "proc_table", "proc_boards")
+MODELS = {
+    "erdt (default)": default_model_dir(),
+    "gnn": Path("benchmarks/models/gnn"),
+    "erdt (wide)": Path("benchmarks/models/erdt_wide"),
+    "gnn (wide)": Path("benchmarks/models/gnn_wide"),
+}
 
 
 @dataclass(frozen=True)
 class Split:
     name: str
-    held_family: bool
+    envs: str  # "original", "train" or "held"
     camera: str
-    held_objects: bool
+    objects: str  # "train" or "heldout"
+    library: str
+    seed: int  # the split's own seed (the first two are the datasets of the first report)
 
 
 SPLITS = (
-    Split("in distribution", False, "default", False),
-    Split("held-out family", True, "default", False),
-    Split("held-out camera", False, "heldout", False),
-    Split("held-out objects", False, "default", True),
-    Split("all three", True, "heldout", True),
+    Split("original worlds", "original", "default", "train", "classic", 1300),
+    Split("in distribution", "train", "wide", "train", "extended", 1310),
+    Split("held-out family", "held", "wide", "train", "extended", 1311),
+    Split("held-out camera", "train", "heldout", "train", "extended", 1312),
+    Split("held-out objects", "train", "wide", "heldout", "extended", 1313),
+    Split("all three", "held", "heldout", "heldout", "extended", 1304),
 )
+#: Folders of the splits: the first report's names for the two it shares, "_wide" for the
+#: splits around the wide training range (the first report's held-out splits had others).
+FOLDERS = {"original worlds": "in_distribution", "all three": "all_three"}
 
 
-def settings_of(split: Split, args: argparse.Namespace, seed: int) -> CollectSettings:
+def settings_of(split: Split, args: argparse.Namespace) -> CollectSettings:
+    envs = {"original": ORIGINAL, "train": TRAIN_ENVS, "held": (args.heldout_family,)}
     base = CollectSettings(
-        envs=(args.heldout_family,) if split.held_family else ORIGINAL,
+        envs=envs[split.envs],
         episodes=args.episodes,
         steps=args.steps,
-        seed=seed,
+        seed=split.seed,
         episodes_per_shard=25,
         noise=True,
         camera=split.camera,
-        object_split="heldout" if split.held_objects else "train",
-        object_library="extended" if split.held_objects else "classic",
+        object_split=split.objects,
+        object_library=split.library,
     )
-    return replace(base, heldout_family=args.heldout_family) if split.held_family else base
+    return replace(base, heldout_family=args.heldout_family) if split.envs == "held" else base
+
+
+def folder_of(split: Split, root: Path) -> Path:
+    return root / FOLDERS.get(split.name, split.name.replace(" ", "_").replace("-", "") + "_wide")
 
 
 def command_of(s: CollectSettings, out: Path, workers: int) -> str:
@@ -124,13 +149,23 @@ def cell(v: float | None) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=150)
+    parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--seed", type=int, default=1300, help="split k uses seed + k")
     parser.add_argument("--heldout-family", default="proc_desk")
-    parser.add_argument("--out", default="data/generalization")
+    parser.add_argument("--out", default="data/generalization100")
+    parser.add_argument(
+        "--compare",
+        action="append",
+        default=[],
+        metavar="NAME=DIR",
+        help="another model to evaluate beside the shipped ones (repeatable)",
+    )
     args = parser.parse_args()
+    named = dict(MODELS)
+    for item in args.compare:
+        name, _, path = item.partition("=")
+        named[name] = Path(path)
     root = Path(args.out)
     load = os.getloadavg()
     print(f"{os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
@@ -140,11 +175,11 @@ def main() -> None:
         + ", ".join(f"{k} {v * 1000:.0f} ms" for k, v in cost.items())
         + f" (x{cost['640x480'] / cost['320x240']:.2f})"
     )
-    models = {name: load_model(path, expected_relations=RELATIONS) for name, path in MODELS.items()}
+    models = {name: load_model(path, expected_relations=RELATIONS) for name, path in named.items()}
     results: dict = {"render_seconds": cost, "splits": {}}
-    for k, split in enumerate(SPLITS):
-        folder = root / split.name.replace(" ", "_").replace("-", "")
-        settings = settings_of(split, args, args.seed + k)
+    for split in SPLITS:
+        folder = folder_of(split, root)
+        settings = settings_of(split, args)
         print(f"\n## {split.name}\n{command_of(settings, folder, args.workers)}", flush=True)
         manifest = collect(folder, settings, workers=args.workers, progress=False)
         run = manifest["last_run"]
@@ -154,7 +189,8 @@ def main() -> None:
         entry = {"command": command_of(settings, folder, args.workers), "rate": rate}
         for name, model in models.items():
             metrics = evaluate_episodes(model, man, episodes)
-            (folder / f"metrics_{name.split()[0]}.json").write_text(json.dumps(metrics, indent=1))
+            slug = name.replace(" ", "_").replace("(", "").replace(")", "")
+            (folder / f"metrics_{slug}.json").write_text(json.dumps(metrics, indent=1))
             entry[name] = summary(metrics)
             s = entry[name]
             print(
@@ -167,7 +203,7 @@ def main() -> None:
     print("\n| split | model | macro-F1 t | +1 | +2 | +3 | obj-obj t | obj-env t | env-env t |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for split, entry in results["splits"].items():
-        for name in MODELS:
+        for name in models:
             s = entry[name]
             m = s["macro_f1"]
             pcs = " | ".join(cell(s["pair_classes"][c]["0"]) for c in PAIR_CLASSES)
@@ -178,7 +214,7 @@ def main() -> None:
     print("\n| split | model | " + " | ".join(RELATIONS) + " |")
     print("| --- | --- | " + " | ".join("---" for _ in RELATIONS) + " |")
     for split, entry in results["splits"].items():
-        for name in MODELS:
+        for name in models:
             f1 = entry[name]["f1_t0"]
             print(f"| {split} | {name} | " + " | ".join(cell(f1[r]) for r in RELATIONS) + " |")
 

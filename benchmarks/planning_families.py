@@ -10,7 +10,10 @@ budget (the depth, nodes and seconds follow each goal):
   notched, cut-out and recessed desk tops, stacked and wall-mounted boards,
   turned shelves, cabinets and tables; docs/furniture.md), k = 1..4;
 - ``long``: table and drawer worlds with more objects, k = 5, 6, 8 (a shelf's layers hide
-  too many of eight objects from the camera for a task to name them all).
+  too many of eight objects from the camera for a task to name them all);
+- ``unseen``: the furniture family, camera range and objects that neither the shipped
+  model nor ``make model-wide``'s was trained on (proc_desk, the ``heldout`` camera
+  range, the extended library's held-out objects), through the noisy sensor, k = 1..4.
 
 For each it reports both directions of the planner's verdict per k: how often
 a plan reported found reaches the goal in physics, and how often, of all
@@ -19,7 +22,7 @@ tasks, "no plan" was said while the best partial plan would have reached it
 families" section of benchmarks/RESULTS.md.
 
     .venv/bin/python benchmarks/planning_families.py [--seed 11] [--n 10] [--workers 2]
-        [--families one_support,not_a_box,long]
+        [--families one_support,not_a_box,long,unseen]
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ HERE = Path(__file__).resolve().parent
 SECTION = "## Planning on new task families"
 ORIGINAL = ("shelf", "table", "drawer")
 NOT_A_BOX = ("proc_desk", "proc_boards", "proc_shelf", "proc_cabinet", "proc_table")
+#: The family `make model-wide` holds out of its training data (the default never saw it).
+HELD_OUT_FAMILY = "proc_desk"
 
 
 def family_settings(name: str, n: int, seed: int) -> TaskSettings:
@@ -51,7 +56,12 @@ def family_settings(name: str, n: int, seed: int) -> TaskSettings:
         return TaskSettings((1, 2, 3, 4), n, NOT_A_BOX, "heldout", seed)
     if name == "long":
         return TaskSettings((5, 6, 8), n, ("table", "drawer"), "heldout", seed)
-    raise SystemExit(f"unknown family {name!r}; expected one_support, not_a_box or long")
+    if name == "unseen":
+        return TaskSettings(
+            (1, 2, 3, 4), n, (HELD_OUT_FAMILY,), "heldout", seed,
+            camera="heldout", library="extended", noise=True,
+        )  # fmt: skip
+    raise SystemExit(f"unknown family {name!r}; expected one_support, not_a_box, long or unseen")
 
 
 def main() -> None:
@@ -108,7 +118,9 @@ def main() -> None:
             f"### {family.replace('_', ' ')}",
             "",
             f"k = {', '.join(map(str, settings.ks))}; {settings.n} tasks per k; environments "
-            f"{', '.join(settings.envs)}; {settings.split} objects; seed {settings.seed}; "
+            f"{', '.join(settings.envs)}; {settings.split} objects ({settings.library} "
+            f"library); {settings.camera} camera range; "
+            f"{'noisy' if settings.noise else 'clean'} sensor; seed {settings.seed}; "
             f"task family {settings.family}; tasks made in {made / 60:.1f} min.",
             "",
             success_table(summaries),
