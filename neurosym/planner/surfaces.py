@@ -89,9 +89,11 @@ class Surfaces:
     @classmethod
     def of(cls, scene: Scene, movable: np.ndarray | None = None) -> Surfaces:
         """The maps of every segment; ``movable`` (S,) says which segments are objects
-        (None: the scene's kinds)."""
+        (None: the scene's kinds, else none)."""
         if movable is None:
-            movable = np.array([k == "object" for k in (scene.kind or [""] * scene.num_segments)])
+            movable = scene.movable()
+        if movable is None:
+            movable = np.zeros(scene.num_segments, bool)
         boxes = scene.boxes()
         s = scene.num_segments
         eye = camera_eye(scene)
