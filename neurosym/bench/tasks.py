@@ -50,7 +50,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from contextlib import closing
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from functools import partial
 from pathlib import Path
 
@@ -102,8 +102,6 @@ TASK_TIME_LIMIT = 300.0
 TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
 #: A task id names its folder and its result file, so it is one plain path part.
 TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*\Z")
-#: What the worlds of a set made before these settings existed were drawn with.
-DEFAULT_WORLDS = {"camera": "default", "library": "classic", "noise": False}
 
 #: Observes a world: the scene and labels of :func:`neurosym.sim.scenes.observe`.
 Observer = Callable[[World], tuple[Scene, Labels]]
@@ -220,6 +218,13 @@ class TaskSettings:
             for i in range(self.n):
                 out.append((f"task_{len(out) + 1:04d}", k, self.envs[i % len(self.envs)], i))
         return out
+
+
+#: What the worlds are drawn with by default, and what those of a set made before these
+#: settings existed were drawn with.
+DEFAULT_WORLDS = {
+    f.name: f.default for f in fields(TaskSettings) if f.name in ("camera", "library", "noise")
+}
 
 
 @dataclass(frozen=True)
