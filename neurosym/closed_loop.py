@@ -41,6 +41,20 @@ from neurosym.planner.successor import Successor
 from neurosym.scene import Scene, limit_points, save_scene
 
 REPLAN_MODES = ("each", "never")
+#: Why an episode stopped, for programs (``Episode.reason`` says it in words): the goal
+#: holds; a failed step with replanning off; the step budget or the wall clock used up;
+#: the goal names a segment out of view and not remembered; the planner found no step;
+#: the plan's steps are done (replanning off); the planner predicts the goal holds.
+STOPS = (
+    "goal_holds",
+    "halted",
+    "step_budget",
+    "time_limit",
+    "lost",
+    "no_plan",
+    "plan_done",
+    "predicted_done",
+)
 
 
 class Executor(Protocol):
@@ -127,6 +141,7 @@ class Episode:
 
     goal: str
     reached: bool | None
+    stop: str  # one of STOPS
     reason: str
     steps: list[LoopStep]
     seconds: float
@@ -136,6 +151,7 @@ class Episode:
         return {
             "goal": self.goal,
             "reached": self.reached,
+            "stop": self.stop,
             "reason": self.reason,
             "seconds": round(self.seconds, 3),
             "config": {
@@ -266,6 +282,7 @@ def run_closed_loop(
     memory: ObjectMemory | None = None,
     log: EpisodeLog | None = None,
     report: Callable[[str], None] | None = None,
+    on_plan: Callable[[Plan], None] | None = None,
 ) -> Episode:
     """Observe, plan, execute one step, update the memory, and again, until the goal holds.
 
@@ -274,7 +291,7 @@ def run_closed_loop(
     (only without memory), after ``config.max_steps`` steps or when the wall
     clock runs out.  ``memory`` continues a memory of earlier observations
     (with ``config.memory``; a new one otherwise).  ``report`` receives one
-    line per event.
+    line per event, ``on_plan`` every plan the planner returns.
     """
     say = report or (lambda _line: None)
     start = time.perf_counter()
@@ -295,8 +312,7 @@ def run_closed_loop(
     planned = False
     plan_found = False
     reached: bool | None = None
-    reason = ""
-    halt = ""
+    stop = reason = halt = ""
     for k in range(config.max_steps + 1):
         reached = executor.goal_holds(full_goal, domain)
         belief = memory.augment(scene) if memory is not None else scene
@@ -305,17 +321,17 @@ def run_closed_loop(
             if memory is not None:
                 log.memory(k, memory)
         if reached:
-            reason = "the goal holds"
+            stop, reason = "goal_holds", "the goal holds"
             break
         if halt:
-            reason = halt
+            stop, reason = "halted", halt
             break
         if k == config.max_steps:
-            reason = f"step budget of {config.max_steps} used up"
+            stop, reason = "step_budget", f"step budget of {config.max_steps} used up"
             break
         left = config.time_limit - (time.perf_counter() - start)
         if left <= 0:
-            reason = f"time limit of {config.time_limit:g} s reached"
+            stop, reason = "time_limit", f"time limit of {config.time_limit:g} s reached"
             break
         planning, thinned = limit_points(observed_only(belief))
         if thinned:
@@ -324,6 +340,7 @@ def run_closed_loop(
         if replanned:
             lost = [n for n in named_segments(full_goal) if n not in planning.names]
             if lost:
+                stop = "lost"
                 reason = f"the goal names {', '.join(lost)}, out of view and not remembered"
                 break
             goal = compile_goal(
@@ -338,6 +355,8 @@ def run_closed_loop(
             plan, tree = plan_once(successor, planning, goal, domain, config.planner, search)
             if log is not None:
                 log.plan(k, plan, tree)
+            if on_plan is not None:
+                on_plan(plan)
             verdict = "plan" if plan.found else "partial plan (goal not predicted)"
             say(
                 f"{verdict}: {len(plan.steps)} step(s), found in "
@@ -351,12 +370,13 @@ def run_closed_loop(
                 planned, plan_found, pending = True, plan.found, list(plan.steps)
         if not pending:
             if not replanned:
-                reason = "the plan's steps are done, and the goal does not hold"
+                stop, reason = "plan_done", "the plan's steps are done, and the goal does not hold"
             elif not plan_found:
-                reason = "the planner found no step to try"
+                stop, reason = "no_plan", "the planner found no step to try"
             elif reached is None:
-                reason = "the planner predicts the goal holds"
+                stop, reason = "predicted_done", "the planner predicts the goal holds"
             else:
+                stop = "predicted_done"
                 reason = "the planner predicts the goal holds, but it does not"
             break
         step = pending.pop(0)
@@ -386,7 +406,7 @@ def run_closed_loop(
         if not outcome.ok and config.replan == "never":
             halt = "a step failed and replanning is off"
         scene = after
-    episode = Episode(text, reached, reason, steps, time.perf_counter() - start, config)
+    episode = Episode(text, reached, stop, reason, steps, time.perf_counter() - start, config)
     if log is not None:
         log.episode(episode)
     return episode

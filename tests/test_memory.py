@@ -317,11 +317,11 @@ def example_episode(memory: bool):
 
 def test_closed_loop_needs_the_memory_when_the_plan_hides_an_object() -> None:
     with_memory = example_episode(memory=True)
-    assert with_memory.reached and len(with_memory.steps) == 2
+    assert with_memory.reached and len(with_memory.steps) == 2 and with_memory.stop == "goal_holds"
     assert "red_box" in with_memory.steps[0].unobserved
     assert "red_box" in with_memory.steps[0].remembered
     without = example_episode(memory=False)
-    assert not without.reached and "red_box" in without.reason
+    assert not without.reached and "red_box" in without.reason and without.stop == "lost"
 
 
 def test_run_command_exit_codes_and_episode_log(tmp_path: Path, capsys) -> None:
@@ -396,6 +396,7 @@ def test_closed_loop_budgets_and_open_loop_mode(capsys) -> None:
             executor, goal_text, domain, make_successor("oracle", domain), config
         )
     assert not episode.reached and episode.steps == [] and "time limit" in episode.reason
+    assert episode.stop == "time_limit" and episode.as_json()["stop"] == "time_limit"
 
 
 def test_loop_config_refuses_unusable_settings() -> None:

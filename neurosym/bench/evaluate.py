@@ -35,14 +35,14 @@ from pathlib import Path
 
 from neurosym.atomic import write_text
 from neurosym.bench.tasks import Task, TaskSet
+from neurosym.closed_loop import LoopConfig, run_closed_loop
 from neurosym.engines import Engine, Processes, ProgressBar
 from neurosym.errors import NeurosymError
 from neurosym.jsonfile import read_json
 from neurosym.lang.domain import Domain, default_domain
 from neurosym.lang.goal import load_goal
-from neurosym.memory import ObjectMemory, predicted_motion
-from neurosym.plan import Plan, PlanStep
-from neurosym.planner.budget import MIN_DEPTH
+from neurosym.plan import Plan, PlanStep, StepOutcome
+from neurosym.planner.budget import MIN_DEPTH, resolve_budget
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
@@ -50,8 +50,8 @@ from neurosym.planner.successor import Successor
 from neurosym.planner.threads import use_planning_threads
 from neurosym.scene import Scene, load_scene
 from neurosym.sim.execute import execute_plan, goal_achieved
+from neurosym.sim.executor import SimExecutor
 from neurosym.sim.labels import Labels
-from neurosym.sim.proposals import execute_step
 from neurosym.sim.scenes import world_from_scene
 from neurosym.sim.skills import SkillResult
 
@@ -60,6 +60,9 @@ RESULT_FORMAT = "neurosym.bench-result/1"
 #: ``error`` is a planner or successor that raised: a bug to fix, counted rather than
 #: allowed to end a long run (the result keeps the exception).
 CATEGORIES = ("success", "no_plan", "skill_failed", "goal_failed", "step_limit", "error")
+#: Seconds a closed loop allows per step for the skill in physics and the new view, on top
+#: of the plan's own budget: ample for one skill and one render.
+LOOP_STEP_SECONDS = 10.0
 
 
 @dataclass(frozen=True)
@@ -194,14 +197,19 @@ class _Planning:
         planner = planner_class(self.config.planner)
         result = planner(self.successor, scene, goal, self.domain, self.config.search()).run()
         plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
-        tally.plans += 1
-        tally.planning_seconds += float(result.stats.get("seconds", 0.0))
-        tally.successor_evaluations += int(result.stats.get("successor_states", 0))
-        tally.expanded += int(result.stats.get("expanded", 0))
+        self.count(plan, tally)
         return plan
 
+    @staticmethod
+    def count(plan: Plan, tally: TaskResult) -> None:
+        """Add one plan's search cost to the task's tally."""
+        tally.plans += 1
+        tally.planning_seconds += float(plan.stats.get("seconds", 0.0))
+        tally.successor_evaluations += int(plan.stats.get("successor_states", 0))
+        tally.expanded += int(plan.stats.get("expanded", 0))
 
-def _step_record(step: PlanStep, result: SkillResult) -> dict:
+
+def _step_record(step: PlanStep, result: SkillResult | StepOutcome) -> dict:
     return {
         "skill": step.skill,
         "object": step.object,
@@ -251,54 +259,64 @@ def _open_loop(
     return _finish(tally, scene, task, domain, execution.after, category)
 
 
+#: The closed loop's stops (neurosym.closed_loop.STOPS) as the benchmark's categories; a
+#: loop that ends on the planner's "the goal holds" is judged on full geometry (_finish).
+LOOP_CATEGORIES = {
+    "predicted_done": "goal_failed",
+    "no_plan": "no_plan",
+    "lost": "no_plan",
+    "step_budget": "step_limit",
+    "time_limit": "step_limit",
+}
+
+
 def _closed_loop(
     planning: _Planning, task: Task, scene: Scene, tally: TaskResult, domain: Domain
 ) -> TaskResult:
+    """neurosym.closed_loop's loop on the task's world, through the task's own sensor.
+
+    The simulator does not judge the goal along the way (a robot could not): the loop
+    runs until the planner predicts the goal holds, finds no step, or spends its
+    budgets, and the goal is then checked on the last observation's full geometry.
+    """
     config = planning.config
-    memory = ObjectMemory() if config.memory else None
-    if memory is not None:
-        memory.update([], {}, scene)
-    observe = task.observer(config.seed)  # the task's sensor; the camera is the world's
-    with world_from_scene(scene) as world:
-        _, labels = observe(world)
-        view = scene if memory is None else memory.augment(scene)
-        category = "step_limit"
-        rest: list[PlanStep] = []  # what is left of the last plan found, after its first step
-        last_ok = True
-        for t in range(config.step_budget + 1):
-            plan = planning.plan(view, task, tally)
-            if t == 0:
-                tally.found = plan.found
-                tally.steps_planned = len(plan.steps)
-            if plan.found:
-                steps = list(plan.steps)
-            elif rest and last_ok:
-                # A replan that ran out of budget does not throw away a plan that was found
-                # and is going well: the last step worked, so its remaining steps still apply.
-                steps = rest
-            else:
-                category = "no_plan"
-                break
-            if not steps:  # the planner believes the goal holds
-                category = "goal_failed"
-                break
-            if t == config.step_budget:
-                break
-            step, rest = steps[0], steps[1:]
-            result = execute_step(world, step)
-            tally.executed.append(_step_record(step, result))
-            tally.steps_executed += 1
-            last_ok = result.ok
-            if not result.ok:
-                tally.skill_failures.append(result.reason)
-            observation, labels = observe(world)
-            view = observation
-            if memory is not None:
-                belief = memory.belief()
-                motion = predicted_motion(planning.successor, belief, [step], domain)
-                memory.update([step], motion, observation)
-                view = memory.augment(observation)
-    return _finish(tally, scene, task, domain, labels, category)
+    search = config.search()
+    # each plan's budget for the deepest goal the step budget allows: a bound, not a target
+    bound = resolve_budget(
+        search.max_depth, search.max_nodes, search.time_limit, config.step_budget
+    )
+    loop = LoopConfig(
+        max_steps=config.step_budget,
+        time_limit=(config.step_budget + 1) * (bound.seconds + LOOP_STEP_SECONDS),
+        memory=config.memory,
+        planner=config.planner,
+        search=search,
+    )
+
+    def count(plan: Plan) -> None:
+        if tally.plans == 0:
+            tally.found, tally.steps_planned = plan.found, len(plan.steps)
+        planning.count(plan, tally)
+
+    observer = task.observer(config.seed)  # the task's sensor; the camera is the world's
+    with SimExecutor(world_from_scene(scene), observer, judge=False) as executor:
+        episode = run_closed_loop(
+            executor,
+            task.goal_path.read_text(encoding="utf-8"),
+            domain,
+            planning.successor,
+            loop,
+            goal_path=str(task.goal_path),
+            on_plan=count,
+        )
+        labels = executor.labels
+    for s in episode.steps:
+        tally.executed.append(_step_record(s.step, s.outcome))
+        if not s.outcome.ok:
+            tally.skill_failures.append(s.outcome.reason)
+    tally.steps_executed = len(episode.steps)
+    tally.reason = episode.reason
+    return _finish(tally, scene, task, domain, labels, LOOP_CATEGORIES[episode.stop])
 
 
 def run_task(task: Task, config: EvalConfig, successor: Successor, domain: Domain) -> TaskResult:

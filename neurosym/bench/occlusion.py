@@ -210,19 +210,20 @@ def _replay_and_run(
         return episode, error
 
 
-def _category(episode: Episode, config: LoopConfig) -> str:
+def _category(episode: Episode) -> str:
     """The benchmark's failure category of a loop that stopped (``episode.reason`` says more).
 
     Without memory the hidden object is lost, so the loop cannot plan (``no_plan``);
-    otherwise a loop that stopped early with the goal unmet counts as ``goal_failed``.
+    a loop that stopped on the planner's "the goal holds" with the goal unmet counts as
+    ``goal_failed``.
     """
     if episode.reached:
         return "success"
     if any(not s.outcome.ok for s in episode.steps):
         return "skill_failed"
-    if len(episode.steps) >= config.max_steps or episode.seconds >= config.time_limit:
+    if episode.stop in ("step_budget", "time_limit"):
         return "step_limit"
-    if not config.memory and not episode.steps:
+    if episode.stop in ("lost", "no_plan"):
         return "no_plan"
     return "goal_failed"
 
@@ -242,7 +243,7 @@ def run_occlusion_task(
         config={"condition": condition, **episode.as_json()["config"]},
         found=bool(episode.steps) and episode.steps[0].plan_found,
         success=bool(episode.reached),
-        category=_category(episode, config),
+        category=_category(episode),
         skill_failures=[s.outcome.reason for s in episode.steps if not s.outcome.ok],
         steps_executed=len(episode.steps),
         executed=executed,

@@ -69,6 +69,7 @@ from neurosym.relations import RELATIONS, relation_tensor
 from neurosym.scene import Scene, load_scene, save_scene, scene_arrays
 from neurosym.sim.camera import CAMERA_RANGES, camera_range
 from neurosym.sim.execute import execute_plan, goal_achieved
+from neurosym.sim.executor import Observer
 from neurosym.sim.furniture import FAMILIES
 from neurosym.sim.labels import Labels
 from neurosym.sim.noise import SensorNoise
@@ -104,9 +105,6 @@ TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
 TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*\Z")
 
 #: Observes a world: the scene and labels of :func:`neurosym.sim.scenes.observe`.
-Observer = Callable[[World], tuple[Scene, Labels]]
-
-
 def task_observer(noise: bool, seed: list[int]) -> Observer:
     """Clean observations, or the realistic sensor's drawn from a generator seeded with
     ``seed`` (its own: the other draws do not change with the noise)."""

@@ -14,9 +14,10 @@ from neurosym.bench.evaluate import CATEGORIES, EvalConfig, TaskResult, evaluate
 from neurosym.bench.report import plot_success, success_table, summarize, wilson
 from neurosym.cli import main
 from neurosym.errors import NeurosymError
+from neurosym.lang.domain import default_domain
+from neurosym.lang.goal import load_goal
 from neurosym.scene import load_scene
 from neurosym.sim.executor import SimExecutor
-from neurosym.sim.noise import SensorNoise
 from neurosym.sim.scenes import world_from_scene
 
 ORACLE = EvalConfig(model="oracle", planner="best-first")
@@ -125,15 +126,25 @@ def test_closed_loop_sees_a_task_through_its_camera_and_sensor(unseen_tasks, tmp
 
 def test_the_closed_loop_executor_sees_through_the_task_s_camera_and_sensor(unseen_tasks):
     """neurosym.closed_loop's simulator (SimExecutor): the scene's camera, the noise if asked."""
-    scene = load_scene(unseen_tasks.tasks[0].scene_path)
+    task = unseen_tasks.tasks[0]
+    scene = load_scene(task.scene_path)
     pose = scene.extra["camera_to_world"]
     with SimExecutor.from_scene(scene) as exact:
         clean = exact.observe()
-    with SimExecutor.from_scene(scene, SensorNoise(), np.random.default_rng(0)) as noisy:
+    with SimExecutor.from_scene(scene, task.observer(0)) as noisy:
         seen = noisy.observe()
     assert np.array_equal(clean.extra["camera_to_world"], pose)
     assert np.array_equal(seen.extra["camera_to_world"], pose)
     assert seen.points.shape != clean.points.shape or not np.allclose(seen.points, clean.points)
+
+
+def test_an_executor_that_does_not_judge_leaves_the_verdict_to_the_planner(tiny_tasks):
+    task = tiny_tasks.tasks[0]
+    scene = load_scene(task.scene_path)
+    goal = load_goal(task.goal_path, scene, default_domain())
+    with SimExecutor.from_scene(scene) as judge, SimExecutor.from_scene(scene, judge=False) as not_:
+        assert judge.goal_holds(goal, default_domain()) is False  # a task's goal starts unmet
+        assert not_.goal_holds(goal, default_domain()) is None
 
 
 def test_wilson_interval():
