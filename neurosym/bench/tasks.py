@@ -104,6 +104,7 @@ TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
 #: A task id names its folder and its result file, so it is one plain path part.
 TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*\Z")
 
+
 #: Observes a world: the scene and labels of :func:`neurosym.sim.scenes.observe`.
 def task_observer(noise: bool, seed: list[int]) -> Observer:
     """Clean observations, or the realistic sensor's drawn from a generator seeded with
@@ -111,6 +112,23 @@ def task_observer(noise: bool, seed: list[int]) -> Observer:
     if not noise:
         return observe
     return partial(observe, noise=SensorNoise(), rng=np.random.default_rng(seed))
+
+
+def check_worlds(camera: object, library: object, noise: object) -> None:
+    """What worlds are drawn with, read from a command line or a file: one readable error
+    for each kind of mistake."""
+    if not isinstance(camera, str) or camera not in CAMERA_RANGES:
+        raise NeurosymError(
+            f"unknown camera range {camera!r}; expected one of {', '.join(CAMERA_RANGES)}."
+        )
+    if not isinstance(library, str) or library not in LIBRARIES:
+        raise NeurosymError(
+            f"unknown object library {library!r}; expected {' or '.join(LIBRARIES)}."
+        )
+    if not isinstance(noise, bool):
+        raise NeurosymError(
+            f"noise must be true or false (the realistic sensor or clean views), got {noise!r}."
+        )
 
 
 @dataclass(frozen=True)
@@ -160,19 +178,7 @@ class TaskSettings:
             raise NeurosymError(
                 f"unknown task family {self.family!r}; expected {' or '.join(TASK_FAMILIES)}."
             )
-        if not isinstance(self.camera, str) or self.camera not in CAMERA_RANGES:
-            raise NeurosymError(
-                f"unknown camera range {self.camera!r}; expected one of {', '.join(CAMERA_RANGES)}."
-            )
-        if not isinstance(self.library, str) or self.library not in LIBRARIES:
-            raise NeurosymError(
-                f"unknown object library {self.library!r}; expected {' or '.join(LIBRARIES)}."
-            )
-        if not isinstance(self.noise, bool):
-            raise NeurosymError(
-                f"noise must be true or false (the realistic sensor or clean views), "
-                f"got {self.noise!r}."
-            )
+        check_worlds(self.camera, self.library, self.noise)
 
     def worlds(self) -> dict:
         """What the worlds are drawn with: camera range, object library, sensor noise."""
@@ -668,12 +674,10 @@ def _task_from_meta(folder: Path, meta: dict) -> Task:
     sensor were settings has the original ones."""
     worlds = {key: meta.get(key, default) for key, default in DEFAULT_WORLDS.items()}
     try:
-        if worlds["camera"] not in tuple(CAMERA_RANGES):
-            raise ValueError(f"unknown camera range {worlds['camera']!r}")
-        if worlds["library"] not in LIBRARIES:
-            raise ValueError(f"unknown object library {worlds['library']!r}")
-        if not isinstance(worlds["noise"], bool):
-            raise ValueError(f"noise is {worlds['noise']!r}, not true or false")
+        check_worlds(**worlds)
+    except NeurosymError as exc:
+        raise NeurosymError(f"{folder / 'meta.json'}: malformed task record ({exc})") from None
+    try:
         return Task(
             str(meta["id"]),
             int(meta["k"]),
