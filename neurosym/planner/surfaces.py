@@ -246,7 +246,9 @@ def _height_map(
         enclosed = _enclosed(top)[tuple(np.argwhere(empty).T)]
         beside = ~on
         beside[i] = False
-        hidden = view.hides(spots, on) | (enclosed & view.hides(spots, beside))
+        hidden = view.hides(spots, on)
+        if enclosed.any():  # other furniture's depth image only where it could count
+            hidden[enclosed] |= view.hides(spots[enclosed], beside)
     top[tuple(np.argwhere(empty)[hidden].T)] = True
     gaps = empty & ~top
     between = np.zeros_like(top)
