@@ -22,7 +22,7 @@ import numpy as np
 
 from neurosym.lang.domain import Domain
 from neurosym.planner.containers import frames, known_containers, may_contain
-from neurosym.planner.free_space import MIN_POINTS, FreeSpace
+from neurosym.planner.free_space import CLEARANCE, MIN_POINTS, FreeSpace
 from neurosym.planner.surfaces import Surfaces
 from neurosym.relations import others_mask, settle_batch
 from neurosym.scene import Scene
@@ -46,6 +46,12 @@ PUSH_STEP = 0.01
 ENTRY_MARGIN = 0.02
 #: Vertical play between a slid-in object and the part above it.
 HEADROOM = 0.006
+#: Step (metres) by which a slide-in's start is searched toward the robot where the
+#: furniture's points lie above a spot, and how far it is searched.
+SLIDE_STEP = 0.01
+MAX_SLIDE = 0.6
+#: Height (metres) of the column above a spot in which furniture's points are looked for.
+COLUMN = 1.5
 #: A release more than this (metres) above where the object comes to rest is a drop; the
 #: skill reports a fall beyond 5 cm, and a box's top can sit a little off the real surface.
 DROP_LIMIT = 0.035
@@ -172,12 +178,15 @@ def corridor_blocked_batch(
     walls: np.ndarray | None,
     free: FreeSpace | None = None,
 ) -> np.ndarray:
-    """(B,) ``o``, already at its spot, cannot slide in under the part right above it.
+    """(B,) ``o``, already at its spot, cannot slide in under what is right above it.
 
     Where something is right above the spot (a shelf layer, a cabinet top) the
     skill slides the object in from the robot's side at the target height;
     objects' boxes block that corridor, and so do furniture's points (its
     boxes, a shelf frame's say, enclose the corridor without touching it).
+    What is above is read from the boxes and, where ``free`` has the
+    furniture's points, from those: a cabinet's top lies over the drawers
+    inside it, although the cabinet's box reaches the floor.
     """
     rows = np.arange(len(o))
     size = hi[rows, o] - lo[rows, o]
@@ -187,16 +196,42 @@ def corridor_blocked_batch(
         lo_o[:, None, :2] < hi[..., :2], -1
     )
     overhead = others & footprint & (lo[..., 2] >= hi_o[:, None, 2] - HEADROOM)
-    start = np.where(overhead, lo[..., 1], np.inf).min(axis=1) - size[:, 1] - ENTRY_MARGIN
+    front = np.where(overhead, lo[..., 1], np.inf).min(axis=1) - size[:, 1]
+    covered = overhead.any(axis=1)
+    if free is not None:
+        seen = _clear_of_points_above(free, lo_o, hi_o)
+        under = seen < lo_o[:, 1]
+        front = np.where(under, np.minimum(front, seen), front)
+        covered |= under
+    reachable = np.isfinite(front) | ~covered
+    start = np.where(np.isfinite(front), front, lo_o[:, 1]) - ENTRY_MARGIN
     c_lo = np.stack([lo_o[:, 0], np.minimum(start, lo_o[:, 1]), lo_o[:, 2]], axis=1)[:, None]
     c_hi = np.stack([hi_o[:, 0], hi_o[:, 1], hi_o[:, 2] - HEADROOM], axis=1)[:, None]
     objects = others if walls is None else others & ~walls[None]
     gap = np.minimum(c_hi, hi) - np.maximum(lo, c_lo)
     blocked = np.all(gap[..., :2] > -OBJECT_CLEARANCE, -1) & (gap[..., 2] > COLLISION_SLACK)
-    blocked = np.any(blocked & objects, axis=1)
+    blocked = np.any(blocked & objects, axis=1) | ~reachable
     if free is not None:
         blocked |= free.blocked(c_lo[:, 0], c_hi[:, 0])
-    return blocked & overhead.any(axis=1)
+    return blocked & covered
+
+
+def _clear_of_points_above(free: FreeSpace, lo_o: np.ndarray, hi_o: np.ndarray) -> np.ndarray:
+    """(B,) the front (y) of the footprint moved toward the robot until no furniture point
+    lies above it: its own front where none does, -inf where none is found within MAX_SLIDE.
+    """
+    shifts = np.arange(0.0, MAX_SLIDE + 1e-9, SLIDE_STEP)
+    # points_in widens a box by CLEARANCE: narrowed first, the column is the footprint
+    c_lo = np.column_stack([lo_o[:, :2] + CLEARANCE, hi_o[:, 2]])
+    c_hi = np.column_stack([hi_o[:, :2] - CLEARANCE, hi_o[:, 2] + COLUMN])
+    box_lo = np.repeat(c_lo[:, None], len(shifts), axis=1)
+    box_hi = np.repeat(c_hi[:, None], len(shifts), axis=1)
+    box_lo[..., 1] -= shifts
+    box_hi[..., 1] -= shifts
+    clear = ~free.blocked(box_lo.reshape(-1, 3), box_hi.reshape(-1, 3)).reshape(box_lo.shape[:2])
+    first = np.argmax(clear, axis=1)
+    found = clear[np.arange(len(lo_o)), first]
+    return np.where(found, lo_o[:, 1] - shifts[first], -np.inf)
 
 
 def balanced_batch(

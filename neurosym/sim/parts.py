@@ -137,6 +137,14 @@ class PartSpec:
         corners = self._corners(range(len(self.pieces)))
         return corners.min(axis=0), corners.max(axis=0)
 
+    def piece_bounds(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Exact world AABB of each (turned) piece: a carcass's top apart from its sides."""
+        out = []
+        for i in range(len(self.pieces)):
+            corners = self._corners((i,))
+            out.append((corners.min(axis=0), corners.max(axis=0)))
+        return out
+
     def groups(self) -> tuple[tuple[int, ...], ...]:
         return self.components or (tuple(range(len(self.pieces))),)
 

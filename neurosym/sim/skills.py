@@ -159,15 +159,20 @@ class _Run:
 
 
 def _overhead(world: World, skip: int, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
-    """Lower-front corners of bodies right above the box (lo, hi): what blocks a vertical lift."""
+    """Lower-front corners of what is right above the box (lo, hi): what blocks a vertical lift.
+
+    Furniture counts piece by piece: a cabinet's top lies over the drawers inside it,
+    although the cabinet's whole box reaches the floor.
+    """
     out = []
     for b in world.bodies:
         if b.id == skip:
             continue
-        blo, bhi = world.box(b.name)
-        over_xy = np.all(blo[:2] < hi[:2]) and np.all(lo[:2] < bhi[:2])
-        if over_xy and blo[2] >= hi[2] - 0.005:
-            out.append(blo)
+        boxes = b.spec.piece_bounds() if b.kind == "environment" else [world.box(b.name)]
+        for blo, bhi in boxes:
+            over_xy = np.all(blo[:2] < hi[:2]) and np.all(lo[:2] < bhi[:2])
+            if over_xy and blo[2] >= hi[2] - 0.005:
+                out.append(blo)
     return out
 
 

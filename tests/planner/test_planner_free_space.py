@@ -89,3 +89,26 @@ def test_a_push_into_a_turned_wall_is_blocked_and_away_from_it_free():
     assert free.points_in(b.lo[2:], b.hi[2:])[0] > 0  # it starts touching the panel
     assert reason(s, "push", [0.0, 0.04]) == "path_blocked"
     assert reason(s, "push", [0.0, -0.03]) == ""  # and may leave it
+
+
+def cabinet_with_drawer(blocker_x: float) -> Scene:
+    """A cabinet (top on two sides: its box reaches the floor) with a drawer pulled out."""
+    top = grid(-0.3, 0.3, 0.65, 1.05, 0.42)
+    sides = [wall(0.65, 1.05, x, 0.0, 0.41)[:, [1, 0, 2]] for x in (-0.3, 0.3)]
+    drawer = grid(-0.25, 0.25, 0.40, 0.95, 0.22)
+    front = wall(-0.25, 0.25, 0.40, 0.22, 0.30)
+    lo, hi = (blocker_x - 0.03, 0.52, 0.22), (blocker_x + 0.03, 0.58, 0.30)
+    return scene({
+        "cabinet": ("environment", "support", np.concatenate([top, *sides])),
+        "drawer": ("environment", "container", np.concatenate([drawer, front])),
+        "blocker": ("object", "box", cube(lo, hi)),
+        "box": ("object", "box", cube((-0.03, 0.45, 0.22), (0.03, 0.48, 0.26))),
+    })  # fmt: skip
+
+
+def test_a_cabinet_top_over_a_drawer_is_overhead_by_its_points():
+    # The slide in under the cabinet's top passes where the blocker stands.
+    assert reason(cabinet_with_drawer(0.0), "pick_place", [0.0, 0.8, 0.22]) == "corridor"
+    assert reason(cabinet_with_drawer(0.17), "pick_place", [0.0, 0.8, 0.22]) == ""
+    # In the drawer's open part nothing is above: no slide, whatever is in front.
+    assert reason(cabinet_with_drawer(0.0), "pick_place", [0.0, 0.62, 0.22]) == ""

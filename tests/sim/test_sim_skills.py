@@ -15,6 +15,7 @@ import pytest
 from simkit import TABLE_TOP, slab, thing
 
 from neurosym.sim.errors import SkillError
+from neurosym.sim.parts import BoxPiece, PartSpec
 from neurosym.sim.placement import free_spot
 from neurosym.sim.skills import MAX_MOTION_STEPS, pick_place, push, push_has_room
 from neurosym.sim.world import World
@@ -48,6 +49,21 @@ def test_pick_place_from_under_one_shelf_layer_to_under_another() -> None:
         world.add_object(thing("green_chips", (0.08, 0.03, 0.12), (0.1, 0.7, 0.1), "chip"))
         world.settle()
         result = pick_place(world, "green_chips", -0.2, 0.7, 0.35)
+        assert result.ok, result.reason
+        assert result.error < PICK_TOLERANCE
+
+
+def test_pick_place_slides_in_under_a_cabinet_top_whose_box_reaches_the_floor() -> None:
+    """The carcass is one body (top on two sides): its top is overhead piece by piece."""
+    top = BoxPiece((0.3, 0.2, 0.01), (0.0, 0.0, 0.41))
+    sides = [BoxPiece((0.01, 0.2, 0.2), (sx, 0.0, 0.2)) for sx in (-0.29, 0.29)]
+    carcass = PartSpec("cabinet", "support", (0.0, 0.85, 0.0), (top, *sides), (0.5, 0.4, 0.3, 1))
+    with World() as world:
+        world.add_part(carcass)
+        world.add_part(slab("drawer", (-0.25, 0.4, 0.2), (0.25, 0.95, 0.22)))  # pulled out
+        world.add_object(thing("box", (0.06, 0.06, 0.06), (0.0, 0.5, 0.22)))
+        world.settle()
+        result = pick_place(world, "box", 0.0, 0.8, 0.22)  # under the cabinet's top
         assert result.ok, result.reason
         assert result.error < PICK_TOLERANCE
 
