@@ -314,6 +314,7 @@ def push_batch(
 
     Along the way the box may not meet more furniture points (``free``) than
     it touched where it started: an object pushed away from a wall is free.
+    The pusher's room behind the object is held to the same rule.
     """
     rows = np.arange(len(o))
     d = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
@@ -321,11 +322,14 @@ def push_batch(
     still = length < 1e-6
     u = d / np.where(still, 1.0, length)[:, None]
     start_lo = lo[rows, o]
-    no_room = collides_batch(*_moved(lo, hi, o, start_lo - u * PUSHER_ROOM), o, hosts.walls, 0.0)
+    behind = start_lo - u * PUSHER_ROOM
+    no_room = collides_batch(*_moved(lo, hi, o, behind), o, hosts.walls, 0.0)
     blocked = np.zeros(len(o), bool)
     checks = max(1, int(np.ceil(length.max() / PUSH_STEP))) if len(o) else 1
     size = hi[rows, o] - start_lo
     touched = None if free is None else free.points_in(start_lo, start_lo + size)
+    if free is not None:
+        no_room |= free.points_in(behind, behind + size) >= touched + MIN_POINTS
     for t in np.linspace(1.0 / checks, 1.0, checks):
         blocked |= collides_batch(*_moved(lo, hi, o, start_lo + t * d), o, hosts.walls)
         if free is not None:

@@ -72,23 +72,31 @@ def test_the_surface_under_a_box_is_not_furniture_in_it():
     assert free.blocked(*sunk)[0]
 
 
-def test_a_push_into_a_turned_wall_is_blocked_and_away_from_it_free():
-    # A panel standing on the table, turned: its box holds the box, so only its points tell.
+def box_by_a_turned_panel(gap: float) -> Scene:
+    """A panel standing on the table, turned, and a 5 cm box ``gap`` metres in front of it:
+    the panel's box holds the box, so only its points tell."""
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP)
     panel = turned(wall(-0.4, 0.4, 0.0, TOP, TOP + 0.3), centre=(0.0, 0.7))
-    centre = turned(np.array([[0.0, -0.035, 0.0]]), centre=(0.0, 0.7))[0]  # 1 cm from it
+    centre = turned(np.array([[0.0, -0.025 - gap, 0.0]]), centre=(0.0, 0.7))[0]
     lo, hi = (centre[0] - 0.025, centre[1] - 0.025, TOP), (centre[0] + 0.025, centre[1] + 0.025)
-    s = scene({
+    return scene({
         "table": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
         "panel": ("environment", "frame", panel),
         "box": ("object", "box", cube(lo, (*hi, TOP + 0.05))),
     })  # fmt: skip
+
+
+def test_a_push_into_a_turned_wall_is_blocked_and_away_from_it_needs_the_pusher_s_room():
+    s = box_by_a_turned_panel(0.01)
     b = s.boxes()
     assert np.all(b.lo[1, :2] < b.lo[2, :2]) and np.all(b.hi[2, :2] < b.hi[1, :2])
     free = SceneGeometry.of(s, default_domain(), np.array([False, False, True])).free
     assert free.points_in(b.lo[2:], b.hi[2:])[0] > 0  # it starts touching the panel
     assert reason(s, "push", [0.0, 0.04]) == "path_blocked"
-    assert reason(s, "push", [0.0, -0.03]) == ""  # and may leave it
+    assert reason(s, "push", [0.0, -0.03]) == "pusher_room"  # 1 cm: no room for the paddle
+    away = box_by_a_turned_panel(0.05)
+    assert reason(away, "push", [0.0, -0.01]) == ""  # and may leave it from 5 cm
+    assert reason(away, "push", [0.0, 0.08]) == "path_blocked"
 
 
 def cabinet_with_drawer(blocker_x: float) -> Scene:
