@@ -220,18 +220,23 @@ def _clear_of_points_above(free: FreeSpace, lo_o: np.ndarray, hi_o: np.ndarray) 
     """(B,) the front (y) of the footprint moved toward the robot until no furniture point
     lies above it: its own front where none does, -inf where none is found within MAX_SLIDE.
     """
-    shifts = np.arange(0.0, MAX_SLIDE + 1e-9, SLIDE_STEP)
     # points_in widens a box by CLEARANCE: narrowed first, the column is the footprint
     c_lo = np.column_stack([lo_o[:, :2] + CLEARANCE, hi_o[:, 2]])
     c_hi = np.column_stack([hi_o[:, :2] - CLEARANCE, hi_o[:, 2] + COLUMN])
-    box_lo = np.repeat(c_lo[:, None], len(shifts), axis=1)
-    box_hi = np.repeat(c_hi[:, None], len(shifts), axis=1)
+    out = lo_o[:, 1].copy()
+    under = np.flatnonzero(free.blocked(c_lo, c_hi))
+    if not len(under):  # the usual case, one lookup per spot
+        return out
+    shifts = np.arange(SLIDE_STEP, MAX_SLIDE + 1e-9, SLIDE_STEP)
+    box_lo = np.repeat(c_lo[under, None], len(shifts), axis=1)
+    box_hi = np.repeat(c_hi[under, None], len(shifts), axis=1)
     box_lo[..., 1] -= shifts
     box_hi[..., 1] -= shifts
     clear = ~free.blocked(box_lo.reshape(-1, 3), box_hi.reshape(-1, 3)).reshape(box_lo.shape[:2])
     first = np.argmax(clear, axis=1)
-    found = clear[np.arange(len(lo_o)), first]
-    return np.where(found, lo_o[:, 1] - shifts[first], -np.inf)
+    found = clear[np.arange(len(under)), first]
+    out[under] = np.where(found, out[under] - shifts[first], -np.inf)
+    return out
 
 
 def balanced_batch(
