@@ -4,9 +4,11 @@ A task counts as solved only when the executed plan makes the goal hold on
 the world's *full geometry* (:func:`neurosym.sim.execute.goal_achieved`),
 whatever the planner predicted.  Open loop plans once from the first
 observation and executes the whole plan, stopping at a failed skill; closed
-loop replans from each new observation after every step, so it can recover
-from a skill that went wrong, and stops when the planner finds the goal
-already reached, when it can find no plan, or when its step budget is spent.
+loop is :func:`neurosym.closed_loop.run_closed_loop`: it replans from each new
+observation after every step, so it can recover from a skill that went wrong
+(and follows a best partial plan one step at a time), and stops when the
+planner finds the goal already reached, when it has no step to try, or when its
+step budget or wall clock is spent.
 
 Each task's result is one JSON file, written when the task finishes, named
 after the task and stamped with the task's fingerprint and the
@@ -234,6 +236,16 @@ def _finish(
     return tally
 
 
+def _judge_partial(plan: Plan, scene: Scene, task: Task, domain: Domain, tally: TaskResult) -> None:
+    """The verdict's other direction for a first plan not found: which budget ran out, and
+    would the best partial plan, executed from the task's scene, have worked anyway?"""
+    tally.exhausted = plan.stats.get("exhausted", {}).get("reason", "")
+    if plan.steps:
+        partial = execute_plan(scene, plan)
+        goal = load_goal(task.goal_path, scene, domain)
+        tally.partial_success = bool(goal_achieved(goal, domain, partial.after)[0])
+
+
 def _open_loop(
     planning: _Planning, task: Task, scene: Scene, tally: TaskResult, domain: Domain
 ) -> TaskResult:
@@ -241,13 +253,8 @@ def _open_loop(
     tally.found = plan.found
     tally.steps_planned = len(plan.steps)
     if not plan.found:
-        # The verdict's other direction: would the best partial plan have worked anyway?
         tally.category = "no_plan"
-        tally.exhausted = plan.stats.get("exhausted", {}).get("reason", "")
-        if plan.steps:
-            partial = execute_plan(scene, plan)
-            goal = load_goal(task.goal_path, scene, domain)
-            tally.partial_success = bool(goal_achieved(goal, domain, partial.after)[0])
+        _judge_partial(plan, scene, task, domain, tally)
         return tally
     execution = execute_plan(scene, plan)
     tally.executed = [
@@ -293,8 +300,11 @@ def _closed_loop(
         search=search,
     )
 
+    first: list[Plan] = []
+
     def count(plan: Plan) -> None:
-        if tally.plans == 0:
+        if not first:
+            first.append(plan)
             tally.found, tally.steps_planned = plan.found, len(plan.steps)
         planning.count(plan, tally)
 
@@ -316,6 +326,8 @@ def _closed_loop(
             tally.skill_failures.append(s.outcome.reason)
     tally.steps_executed = len(episode.steps)
     tally.reason = episode.reason
+    if first and not first[0].found:  # its partial plan was followed, replanned step by step
+        tally.exhausted = first[0].stats.get("exhausted", {}).get("reason", "")
     return _finish(tally, scene, task, domain, labels, LOOP_CATEGORIES[episode.stop])
 
 

@@ -105,6 +105,28 @@ def test_closed_loop_oracle_solves_one_task(tiny_tasks, tmp_path, memory):
     assert result.plans == result.steps_executed + 1  # one plan per step, one that finds it done
 
 
+def two_step_task(tiny_tasks):
+    return type(tiny_tasks)(
+        tiny_tasks.folder, tiny_tasks.settings, [t for t in tiny_tasks.tasks if t.k == 2][:1]
+    )
+
+
+def test_a_first_plan_not_found_has_its_partial_plan_judged(tiny_tasks, tmp_path):
+    """The verdict's other direction: which budget ran out, and the partial plan's fate."""
+    config = EvalConfig(model="oracle", max_depth=1)
+    (result,) = evaluate(two_step_task(tiny_tasks), config, tmp_path)
+    assert not result.found and result.category == "no_plan" and result.exhausted == "depth"
+    assert result.partial_success is False  # one step of a two-step task: judged, not reached
+
+
+def test_the_closed_loop_follows_a_partial_plan_and_replans(tiny_tasks, tmp_path):
+    """Depth 1 finds no plan for a two-step goal; one step at a time, it is reached."""
+    config = EvalConfig(model="oracle", closed_loop=True, max_depth=1)
+    (result,) = evaluate(two_step_task(tiny_tasks), config, tmp_path)
+    assert not result.found and result.exhausted == "depth"
+    assert result.success and result.steps_executed == 2, result.reason
+
+
 def test_closed_loop_sees_a_task_through_its_camera_and_sensor(unseen_tasks, tmp_path, monkeypatch):
     """A held-out-camera, noisy task is re-observed from its camera through the noisy sensor."""
     seen = []
