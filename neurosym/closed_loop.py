@@ -41,6 +41,9 @@ from neurosym.planner.successor import Successor
 from neurosym.scene import Scene, limit_points, save_scene
 
 REPLAN_MODES = ("each", "never")
+#: A placement whose target lies this close (metres) to that of the placement just done,
+#: same object and support, repeats it (:func:`repeats`).
+REPEAT_DISTANCE = 0.03
 #: Why an episode stopped, for programs (``Episode.reason`` says it in words): the goal
 #: holds; a failed step with replanning off; the step budget or the wall clock used up;
 #: the goal names a segment out of view and not remembered; the planner found no step;
@@ -238,6 +241,20 @@ def plan_once(
     return plan, result.tree.to_json()
 
 
+def repeats(step: PlanStep, done: PlanStep) -> bool:
+    """Whether ``step`` puts the object just placed by ``done`` back where ``done`` put it.
+
+    Only placements (steps with a support) can repeat: their parameters are where
+    the object goes, within :data:`REPEAT_DISTANCE`; a push's are a displacement,
+    and pushing again moves the object further.
+    """
+    same = (step.skill, step.object, step.support) == (done.skill, done.object, done.support)
+    if step.support is None or not same or step.params.keys() != done.params.keys():
+        return False
+    gap = np.array([step.params[k] - done.params[k] for k in step.params])
+    return bool(np.linalg.norm(gap) <= REPEAT_DISTANCE)
+
+
 def _remembered(memory: ObjectMemory | None) -> dict[str, tuple[float, float, float]]:
     if memory is None:
         return {}
@@ -368,6 +385,16 @@ def run_closed_loop(
                 say("  no new plan within the budget: keeping the previous plan's next steps")
             else:
                 planned, plan_found, pending = True, plan.found, list(plan.steps)
+                if (
+                    pending
+                    and steps
+                    and steps[-1].outcome.ok
+                    and repeats(pending[0], steps[-1].step)
+                ):
+                    # Replanned from the new view, a plan can keep its shape and begin by
+                    # putting the object just placed back where it is: no step forward.
+                    say("  the plan's first step repeats the step just done: taken as done")
+                    pending.pop(0)
         if not pending:
             if not replanned:
                 stop, reason = "plan_done", "the plan's steps are done, and the goal does not hold"

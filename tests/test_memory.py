@@ -438,3 +438,17 @@ def test_occlusion_benchmark_compares_memory_with_none() -> None:
         (False, "no_plan", None)
     ] * 2
     assert "| memory | 1/1 (100%) | 1/1 (100%) | 2/2 (100%) | 2/2 (100%)" in results_table(results)
+
+
+def test_a_placement_repeats_the_last_only_at_the_same_spot_and_support() -> None:
+    from neurosym.closed_loop import REPEAT_DISTANCE, repeats
+
+    done = PlanStep("pick_place", "can", {"x": 0.5, "y": 0.8, "z": 0.6}, "bin")
+    near = PlanStep("pick_place", "can", {"x": 0.51, "y": 0.81, "z": 0.6}, "bin")
+    far = PlanStep("pick_place", "can", {"x": 0.5 + 2 * REPEAT_DISTANCE, "y": 0.8, "z": 0.6}, "bin")
+    elsewhere = PlanStep("pick_place", "can", {"x": 0.51, "y": 0.81, "z": 0.6}, "table")
+    other = PlanStep("pick_place", "box", {"x": 0.5, "y": 0.8, "z": 0.6}, "bin")
+    push = PlanStep("push", "can", {"dx": 0.05, "dy": 0.0})
+    assert repeats(near, done) and not repeats(far, done)
+    assert not repeats(elsewhere, done) and not repeats(other, done)
+    assert not repeats(push, push)  # a push is a displacement: again moves the object further
