@@ -3,11 +3,11 @@
 Makes one task set (``neurosym tasks``) and evaluates on it, open loop:
 eRDTransformer vs eRD-GNN vs the geometric oracle successor, each with
 best-first search, greedy CEM and random shooting; then eRDTransformer +
-best-first closed loop on the same tasks, and object memory on vs off on
-occlusion tasks (``neurosym.bench.occlusion``: goals that name an object the
-camera has lost).  The eRD-GNN baseline is benchmarks/models/gnn (trained on
-the default model's data, RESULTS.md "Default models" says how); a
-configuration whose model directory is missing is skipped with a note.
+best-first closed loop with the object memory on the same tasks, and object memory
+on vs off on occlusion tasks (``neurosym.bench.occlusion``: goals that name an object the
+camera has lost).  The eRD-GNN baseline is benchmarks/models/gnn_diverse (trained on
+the default model's data, ``make model-gnn``); a configuration whose model directory
+is missing is skipped with a note.
 Writes the tables into the "## Planning success" section of
 benchmarks/RESULTS.md (replacing that section only) with the
 command, seed, machine and date, and the chart next to it.  Tasks and
@@ -106,8 +106,9 @@ def plan_runs(args: argparse.Namespace) -> tuple[list[Run], list[str]]:
                 Run(f"{SUCCESSORS[successor]} + {planner}", f"{successor}.{planner}", config)
             )
             if successor == "erdt" and planner == "best-first" and args.closed_loop:
-                closed = replace(config, closed_loop=True)
-                runs.append(Run("eRDTransformer + best-first, closed loop", "erdt.closed", closed))
+                closed = replace(config, closed_loop=True, memory=True)
+                label = "eRDTransformer + best-first, closed loop with memory"
+                runs.append(Run(label, "erdt.closed-memory", closed))
     return runs, notes
 
 
@@ -215,7 +216,9 @@ def main() -> None:
     ap.add_argument("--objects", choices=("heldout", "train"), default="heldout")
     ap.add_argument("--seed", type=int, default=2, help="task set (and occlusion worlds) seed")
     ap.add_argument("--erdt", type=Path, default=default_model_dir(), help="eRDTransformer dir")
-    ap.add_argument("--gnn", type=Path, default=HERE / "models/gnn", help="eRD-GNN model dir")
+    ap.add_argument(
+        "--gnn", type=Path, default=HERE / "models/gnn_diverse", help="eRD-GNN model dir"
+    )
     ap.add_argument("--successors", type=lambda s: s.split(","), default=list(SUCCESSORS))
     ap.add_argument("--planners", type=lambda s: s.split(","), default=list(PLANNERS))
     ap.add_argument(

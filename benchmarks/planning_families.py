@@ -1,8 +1,9 @@
 """Planning on task families beyond the standard set, with default flags, on a fresh seed.
 
-Three families (``neurosym tasks``), each made in the simulator and run open and
-closed loop with eRDTransformer + best-first and ``neurosym solve``'s default
-budget (the depth, nodes and seconds follow each goal):
+Four families (``neurosym tasks``), each made in the simulator and run open loop and
+closed loop (with the object memory, as ``neurosym run`` does) with eRDTransformer +
+best-first and ``neurosym solve``'s default budget (the depth, nodes and seconds follow
+each goal):
 
 - ``one support``: every witness step puts its object on or into one support
   (several objects onto one shelf layer, table or tray), k = 2..4;
@@ -11,9 +12,9 @@ budget (the depth, nodes and seconds follow each goal):
   turned shelves, cabinets and tables; docs/furniture.md), k = 1..4;
 - ``long``: table and drawer worlds with more objects, k = 5, 6, 8 (a shelf's layers hide
   too many of eight objects from the camera for a task to name them all);
-- ``unseen``: the furniture family, camera range and objects that neither the shipped
-  model nor ``make model-wide``'s was trained on (proc_desk, the ``heldout`` camera
-  range, the extended library's held-out objects), through the noisy sensor, k = 1..4.
+- ``unseen``: the furniture family, camera range and objects that the shipped model was
+  not trained on (proc_desk, the ``heldout`` camera range, the extended library's
+  held-out objects), through the noisy sensor, k = 1..4.
 
 For each it reports both directions of the planner's verdict per k: how often
 a plan reported found reaches the goal in physics, and how often, of all
@@ -44,7 +45,7 @@ HERE = Path(__file__).resolve().parent
 SECTION = "## Planning on new task families"
 ORIGINAL = ("shelf", "table", "drawer")
 NOT_A_BOX = ("proc_desk", "proc_boards", "proc_shelf", "proc_cabinet", "proc_table")
-#: The family `make model-wide` holds out of its training data (the default never saw it).
+#: The family `make model` holds out of its training data.
 HELD_OUT_FAMILY = "proc_desk"
 
 
@@ -97,7 +98,8 @@ def main() -> None:
     ]
     configs = [("open loop", EvalConfig(model=str(args.model)))]
     if args.closed_loop:
-        configs.append(("closed loop", EvalConfig(model=str(args.model), closed_loop=True)))
+        closed = EvalConfig(model=str(args.model), closed_loop=True, memory=True)
+        configs.append(("closed loop with memory", closed))
     for family in args.families:
         settings = family_settings(family, args.n, args.seed)
         folder = args.out / f"{family}_n{args.n}_s{args.seed}"

@@ -20,7 +20,7 @@ from neurosym.outputs import check_outputs
 FAMILIES = ("shelf", "table", "drawer")
 #: neurosym.sim.camera.CAMERA_RANGES and neurosym.sim.objects.LIBRARIES, named here so that
 #: building the parser imports no simulator (a test keeps them equal).
-CAMERAS = ("default", "wide", "heldout")
+CAMERAS = ("default", "wide", "train", "heldout")
 LIBRARIES = ("classic", "extended")
 
 
@@ -72,8 +72,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=CAMERAS,
         default="default",
         help="camera range the worlds are seen from: default (the original narrow one), wide "
-        "(training range of a head or wrist camera) or heldout (disjoint from wide); "
-        "docs/ARCHITECTURE.md has the numbers",
+        "(an orbiting head or wrist camera), train (default and wide mixed: the shipped "
+        "model's) or heldout (disjoint from train); docs/ARCHITECTURE.md has the numbers",
     )
     t.add_argument(
         "--library",
@@ -111,8 +111,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument(
         "--memory",
         choices=("on", "off"),
-        default="off",
-        help="object memory for hidden objects (closed loop only)",
+        default=None,
+        help="object memory for hidden objects (closed loop only; default: on with "
+        "--closed-loop, as in neurosym run: without it a loop stops when a step hides an "
+        "object the goal names)",
     )
     e.add_argument("--closed-loop", action="store_true", help="replan after every step")
     e.add_argument("--workers", type=int, default=1, help="processes (one per core)")
@@ -208,7 +210,7 @@ def run_eval(args: argparse.Namespace) -> int:
     config = EvalConfig(
         model=args.model,
         planner=args.planner,
-        memory=args.memory == "on",
+        memory=args.closed_loop if args.memory is None else args.memory == "on",
         closed_loop=args.closed_loop,
         time_limit=args.time_limit,
         max_depth=args.max_depth,

@@ -89,6 +89,13 @@ def test_cli_eval_writes_summary_chart_and_reuses_results(oracle_run, tiny_tasks
     assert shown["false_no_plan_by_k"]["1"]["successes"] == 0
 
 
+def test_the_cli_closed_loop_remembers_by_default(tiny_tasks, tmp_path, capsys):
+    out = tmp_path / "closed.json"
+    argv = ["eval", str(tiny_tasks.folder), "--model", "oracle", "--closed-loop", "--out"]
+    assert main([*argv, str(out)]) == 0
+    assert "--memory on" in json.loads(out.read_text())["command"]
+
+
 def test_memory_is_for_the_closed_loop(tiny_tasks, capsys):
     with pytest.raises(NeurosymError, match="needs --closed-loop"):
         EvalConfig(model="oracle", memory=True)
