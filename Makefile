@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-slow fuzz bench bench-planning model model-wide lint clean
+.PHONY: setup demo test test-slow fuzz bench bench-planning model model-gnn model-original lint clean
 
 setup: $(STAMP)
 
@@ -50,30 +50,42 @@ bench: setup
 bench-planning: setup
 	$(BIN)/python benchmarks/planning.py $(BENCH_PLANNING_ARGS)
 
-# Reproduce the shipped default model from nothing: data collection, training, copy.
+# Reproduce the shipped default model from nothing (about 75 min on 2 cores): collect
+# diverse, noisy worlds, train, copy.  The worlds: the original and procedural furniture
+# except proc_desk (held out), the `train` camera range (half the original camera, half an
+# orbiting head or wrist camera), the extended library's training objects, the noisy sensor.
+# Validation is a seeded share of the training episodes, so nothing held out is ever seen.
 MODEL_JSON := {"width": 96, "point_width": 64, "encoder_layers": 2}
+TRAIN_ENVS := shelf,table,drawer,proc_shelf,proc_cabinet,proc_table,proc_boards
+DIVERSE := --episodes 3000 --steps 4 --out data/diverse --workers 2 --seed 0 --camera train \
+	--library extended --objects train --heldout-family proc_desk --noise
+TRAIN := --epochs 40 --patience 5 --val-fraction 0.15 --threads 1 --time-limit 2400
 model: setup
+	$(BIN)/neurosym collect --env $(TRAIN_ENVS) $(DIVERSE)
+	$(BIN)/neurosym train --data data/diverse --arch erdt --out runs/erdt_diverse $(TRAIN) \
+		--model-json '$(MODEL_JSON)'
+	mkdir -p neurosym/models/default
+	cp runs/erdt_diverse/config.json runs/erdt_diverse/model.safetensors \
+		runs/erdt_diverse/metrics.json neurosym/models/default/
+
+# The eRD-GNN baseline on the same worlds (benchmarks/models/gnn_diverse).
+model-gnn: setup
+	$(BIN)/neurosym collect --env $(TRAIN_ENVS) $(DIVERSE)
+	$(BIN)/neurosym train --data data/diverse --arch gnn --out runs/gnn_diverse $(TRAIN)
+	mkdir -p benchmarks/models/gnn_diverse
+	cp runs/gnn_diverse/config.json runs/gnn_diverse/model.safetensors \
+		runs/gnn_diverse/metrics.json benchmarks/models/gnn_diverse/
+
+# The first shipped model (benchmarks/models/erdt_original): clean renders of the original
+# three families from the original camera, for comparison in benchmarks/.
+model-original: setup
 	$(BIN)/neurosym collect --env shelf,table,drawer --episodes 5000 --steps 4 \
 		--out data/default --workers 2 --seed 0 --no-noise
 	$(BIN)/neurosym train --data data/default --arch erdt --out runs/erdt --epochs 10 \
 		--patience 3 --threads 1 --model-json '$(MODEL_JSON)' --time-limit 2700
-	mkdir -p neurosym/models/default
+	mkdir -p benchmarks/models/erdt_original
 	cp runs/erdt/config.json runs/erdt/model.safetensors runs/erdt/metrics.json \
-		neurosym/models/default/
-
-# The model trained on diverse, noisy worlds (benchmarks/models/erdt_wide; RESULTS.md,
-# "Generalisation"): the original and procedural furniture except proc_desk (held out),
-# the wide camera range, the extended object library, the noisy sensor.
-WIDE_ENVS := shelf,table,drawer,proc_shelf,proc_cabinet,proc_table,proc_boards
-model-wide: setup
-	$(BIN)/neurosym collect --env $(WIDE_ENVS) --episodes 2400 --steps 4 \
-		--out data/wide --workers 2 --seed 0 --camera wide --library extended \
-		--heldout-family proc_desk --noise
-	$(BIN)/neurosym train --data data/wide --arch erdt --out runs/erdt_wide --epochs 40 \
-		--patience 5 --threads 1 --model-json '$(MODEL_JSON)' --time-limit 2700
-	mkdir -p benchmarks/models/erdt_wide
-	cp runs/erdt_wide/config.json runs/erdt_wide/model.safetensors \
-		runs/erdt_wide/metrics.json benchmarks/models/erdt_wide/
+		benchmarks/models/erdt_original/
 
 lint: setup
 	$(BIN)/ruff check neurosym tests benchmarks

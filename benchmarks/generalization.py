@@ -3,31 +3,31 @@
 Collects small datasets, one per split, each from its own seed (noise model on, as
 `neurosym collect` does by default), and evaluates four models on every episode of
 each, with `neurosym evaluate-model`'s metrics (`neurosym.model.evaluate`): the shipped
-default eRDTransformer (neurosym/models/default) and its eRD-GNN baseline
-(benchmarks/models/gnn), trained on the original worlds, and the same two networks
-trained on diverse, noisy worlds (`make model-wide`: benchmarks/models/erdt_wide and
-gnn_wide), plus any `--compare` models.  The splits are relative to what
-`make model-wide` trains on (`TRAIN_ENVS`, the `wide` camera range, the extended
-library's training objects):
+default eRDTransformer (neurosym/models/default, `make model`) and the eRD-GNN trained
+on the same diverse, noisy worlds (benchmarks/models/gnn_diverse, `make model-gnn`),
+and the first shipped model and its GNN, trained on clean renders of the original
+worlds (benchmarks/models/erdt_original and gnn, `make model-original`), plus any
+`--compare` models.  The splits are relative to what `make model` trains on
+(`TRAIN_ENVS`, the `train` camera range, the extended library's training objects):
 
 | split | furniture | camera | objects |
 | --- | --- | --- | --- |
 | original worlds | shelf, table, drawer | default | classic, training split |
-| in distribution | the training families | wide | extended, training split |
-| held-out family | the held-out family | wide | extended, training split |
+| in distribution | the training families | train | extended, training split |
+| held-out family | the held-out family | train | extended, training split |
 | held-out camera | the training families | heldout | extended, training split |
-| held-out objects | the training families | wide | extended, held-out split |
+| held-out objects | the training families | train | extended, held-out split |
 | all three | the held-out family | heldout | extended, held-out split |
 
-"Original worlds" is what the shipped default was trained on (and the worlds of the
-project's planning benchmark); its camera, 1.25 m high, lies in the held-out range.  Each
-split's command line is printed, so a dataset can be made again with `neurosym
-collect`; a folder that already holds a split's data is reused.  Also times one noisy
-observation at 320x240 and at 640x480 (the camera ranges' extremes) to show what larger
-images cost a collection.
+"Original worlds" is what the first model was trained on (and the worlds of the
+project's planning benchmark); half of the `train` range is that camera.  Each split's
+command line is printed, so a dataset can be made again with `neurosym collect`; a
+folder that already holds a split's data is reused.  Also times one noisy observation
+at 320x240 and at 640x480 (the camera ranges' extremes) to show what larger images cost
+a collection.
 
     .venv/bin/python benchmarks/generalization.py [--episodes 100] [--steps 3]
-        [--workers 2] [--heldout-family proc_desk] [--out data/generalization100]
+        [--workers 2] [--heldout-family proc_desk] [--out data/generalization-train]
         [--compare NAME=DIR ...]
 """
 
@@ -53,13 +53,13 @@ from neurosym.sim.noise import SensorNoise
 from neurosym.sim.scenes import generate_world, observe
 
 ORIGINAL = ("shelf", "table", "drawer")
-#: The families `make model-wide` collects (the Makefile's WIDE_ENVS).
+#: The families `make model` collects (the Makefile's TRAIN_ENVS).
 TRAIN_ENVS = ("shelf", "table", "drawer", "proc_shelf", "proc_cabinet", "proc_table", "proc_boards")
 MODELS = {
     "erdt (default)": default_model_dir(),
-    "gnn": Path("benchmarks/models/gnn"),
-    "erdt (wide)": Path("benchmarks/models/erdt_wide"),
-    "gnn (wide)": Path("benchmarks/models/gnn_wide"),
+    "gnn (diverse)": Path("benchmarks/models/gnn_diverse"),
+    "erdt (original)": Path("benchmarks/models/erdt_original"),
+    "gnn (original)": Path("benchmarks/models/gnn"),
 }
 
 
@@ -70,20 +70,17 @@ class Split:
     camera: str
     objects: str  # "train" or "heldout"
     library: str
-    seed: int  # the split's own seed (the first two are the datasets of the first report)
+    seed: int  # the split's own seed, used for no other data
 
 
 SPLITS = (
-    Split("original worlds", "original", "default", "train", "classic", 1300),
-    Split("in distribution", "train", "wide", "train", "extended", 1310),
-    Split("held-out family", "held", "wide", "train", "extended", 1311),
-    Split("held-out camera", "train", "heldout", "train", "extended", 1312),
-    Split("held-out objects", "train", "wide", "heldout", "extended", 1313),
-    Split("all three", "held", "heldout", "heldout", "extended", 1304),
+    Split("original worlds", "original", "default", "train", "classic", 1400),
+    Split("in distribution", "train", "train", "train", "extended", 1401),
+    Split("held-out family", "held", "train", "train", "extended", 1402),
+    Split("held-out camera", "train", "heldout", "train", "extended", 1403),
+    Split("held-out objects", "train", "train", "heldout", "extended", 1404),
+    Split("all three", "held", "heldout", "heldout", "extended", 1405),
 )
-#: Folders of the splits: the first report's names for the two it shares, "_wide" for the
-#: splits around the wide training range (the first report's held-out splits had others).
-FOLDERS = {"original worlds": "in_distribution", "all three": "all_three"}
 
 
 def settings_of(split: Split, args: argparse.Namespace) -> CollectSettings:
@@ -103,7 +100,7 @@ def settings_of(split: Split, args: argparse.Namespace) -> CollectSettings:
 
 
 def folder_of(split: Split, root: Path) -> Path:
-    return root / FOLDERS.get(split.name, split.name.replace(" ", "_").replace("-", "") + "_wide")
+    return root / split.name.replace(" ", "_").replace("-", "")
 
 
 def command_of(s: CollectSettings, out: Path, workers: int) -> str:
@@ -153,7 +150,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--heldout-family", default="proc_desk")
-    parser.add_argument("--out", default="data/generalization100")
+    parser.add_argument("--out", default="data/generalization-train")
     parser.add_argument(
         "--compare",
         action="append",

@@ -67,8 +67,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument(
         "--camera",
         default="default",
-        help="camera range: default (the original narrow one), wide (training range of a head "
-        "or wrist camera) or heldout (disjoint from wide); docs/ARCHITECTURE.md has the numbers",
+        help="camera range: default (the original narrow one), wide (an orbiting head or wrist "
+        "camera), train (default and wide mixed: what make model collects) or heldout "
+        "(disjoint from train); docs/ARCHITECTURE.md has the numbers",
     )
     c.add_argument(
         "--heldout-family",

@@ -99,7 +99,11 @@ class CameraRange:
     view drawn from ``fov`` and an image size from ``resolutions``.  A fixed
     choice (equal bounds, one resolution) draws nothing.  ``avoid`` names a
     range whose (height, |yaw|) box an orbiting eye must stay out of: that is
-    how the held-out range is kept disjoint from the training one.
+    how the held-out range is kept disjoint from the training one.  ``mix``
+    makes the range a union: each draw first picks one of its members, with
+    equal odds, and draws from it (the training range mixes the original
+    camera with an orbiting one, so a model trained on it still sees the
+    scenes of the original camera the way they were always seen).
     """
 
     name: str
@@ -112,6 +116,7 @@ class CameraRange:
     fov: tuple[float, float] = (40.0, 70.0)
     resolutions: tuple[tuple[int, int], ...] = ((320, 240), (400, 300), (480, 360), (640, 480))
     avoid: CameraRange | None = None
+    mix: tuple[CameraRange, ...] = ()
 
     def holds(self, height: float, yaw: float) -> bool:
         """Whether an orbiting eye at ``height`` metres and azimuth ``yaw`` degrees is in range."""
@@ -131,13 +136,17 @@ DEFAULT_CAMERA = CameraRange(
     fov=(FOV_DEG, FOV_DEG),
     resolutions=((WIDTH, HEIGHT),),
 )
-#: Training range of a robot's head or wrist camera: low to middle heights, |yaw| <= 25 degrees.
-WIDE_CAMERA = CameraRange("wide", height=(0.4, 0.9), yaw=25.0)
-#: Held-out range: the same bounds as the whole span (height 0.4-1.2 m, |yaw| <= 35 degrees)
-#: minus the training box, so every held-out eye is above 0.9 m or more than 25 degrees aside.
+#: An orbiting robot's head or wrist camera, 0.55-1.2 m high, |yaw| <= 25 degrees.
+WIDE_CAMERA = CameraRange("wide", height=(0.55, 1.2), yaw=25.0)
+#: What the shipped model is trained on: half the episodes the original camera (1.05-1.45 m
+#: high, 0.85-1.25 m in front, within 13 degrees of straight ahead), half the orbiting one.
+TRAIN_CAMERA = CameraRange("train", mix=(DEFAULT_CAMERA, WIDE_CAMERA))
+#: Held-out range: the whole span (height 0.4-1.2 m, |yaw| <= 35 degrees) minus the orbiting
+#: training box, so every held-out eye is below 0.55 m or more than 25 degrees aside; the
+#: original camera is neither, so the range is disjoint from all of ``train``.
 HELDOUT_CAMERA = CameraRange("heldout", height=(0.4, 1.2), yaw=35.0, avoid=WIDE_CAMERA)
 CAMERA_RANGES: dict[str, CameraRange] = {
-    r.name: r for r in (DEFAULT_CAMERA, WIDE_CAMERA, HELDOUT_CAMERA)
+    r.name: r for r in (DEFAULT_CAMERA, WIDE_CAMERA, TRAIN_CAMERA, HELDOUT_CAMERA)
 }
 #: Orbit draws before giving up on a range whose ``avoid`` leaves (almost) nothing.
 ORBIT_TRIES = 1000
@@ -171,6 +180,8 @@ def sample_camera(
     rng: np.random.Generator, look_at: np.ndarray, span: CameraRange = DEFAULT_CAMERA
 ) -> CameraSpec:
     """A camera of ``span`` aimed at ``look_at`` give or take its aim jitter."""
+    if span.mix:
+        return sample_camera(rng, look_at, span.mix[int(rng.integers(len(span.mix)))])
     if span.eye is not None:
         eye = np.asarray(span.eye) + rng.uniform(-span.eye_jitter, span.eye_jitter, size=3)
     else:

@@ -104,7 +104,10 @@ def test_rerun_keeps_finished_tasks_and_refuses_another_set(tiny_tasks):
         ({"envs": ("kitchen",)}, "unknown environment"),
         ({"split": "all"}, "unknown object split"),
         ({"seed": -1}, "seed must be"),
-        ({"camera": "top"}, "unknown camera range 'top'; expected one of default, wide, heldout"),
+        (
+            {"camera": "top"},
+            "unknown camera range 'top'; expected one of default, wide, train, heldout",
+        ),
         ({"camera": ["heldout"]}, "unknown camera range"),
         ({"library": "ycb"}, "unknown object library 'ycb'; expected classic or extended"),
         ({"noise": "yes"}, "noise must be true or false"),

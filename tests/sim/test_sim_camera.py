@@ -16,6 +16,7 @@ from neurosym.sim.camera import (
     CAMERA_RANGES,
     DEFAULT_CAMERA,
     HELDOUT_CAMERA,
+    TRAIN_CAMERA,
     WIDE_CAMERA,
     CameraRange,
     CameraSpec,
@@ -116,6 +117,7 @@ def test_the_default_preset_is_the_original_narrow_camera() -> None:
     assert camera_range("default") is DEFAULT_CAMERA and set(CAMERA_RANGES) == {
         "default",
         "wide",
+        "train",
         "heldout",
     }
 
@@ -150,22 +152,36 @@ def test_the_heldout_range_is_disjoint_from_the_wide_one_and_covers_both_sides()
     for _ in range(300):
         height, _, yaw = orbit(sample_camera(rng, look_at, HELDOUT_CAMERA), look_at)
         assert not WIDE_CAMERA.holds(height, yaw)
-        assert height > 0.9 or abs(yaw) > 25.0
-        high += height > 0.9
-        aside += height <= 0.9
+        assert height < 0.55 or abs(yaw) > 25.0
+        high += height < 0.55
+        aside += height >= 0.55
     assert high > 50 and aside > 50
     for _ in range(100):
         height, _, yaw = orbit(sample_camera(rng, look_at, WIDE_CAMERA), look_at)
         assert not HELDOUT_CAMERA.holds(height, yaw)
 
 
+def test_the_training_range_mixes_the_original_camera_with_the_orbit_and_avoids_heldout() -> None:
+    rng = np.random.default_rng(4)
+    look_at = np.array([0.0, 0.6, 0.4])
+    original = 0
+    for _ in range(300):
+        cam = sample_camera(rng, look_at, TRAIN_CAMERA)
+        height, _, yaw = orbit(cam, look_at)
+        assert not HELDOUT_CAMERA.holds(height, yaw)
+        fixed = np.all(np.abs(np.subtract(cam.eye, CAMERA_EYE)) <= CAMERA_JITTER + 1e-6)
+        original += bool(fixed and (cam.fov, cam.width) == (60.0, 320))
+        assert fixed or WIDE_CAMERA.holds(height, yaw)
+    assert 100 < original < 200
+
+
 def test_an_unknown_range_is_a_user_error_naming_the_presets() -> None:
-    with pytest.raises(NeurosymError, match="default, wide, heldout"):
+    with pytest.raises(NeurosymError, match="default, wide, train, heldout"):
         camera_range("fisheye")
 
 
 def test_a_range_that_avoids_everything_says_so() -> None:
-    span = CameraRange("none", height=(0.4, 0.9), yaw=25.0, avoid=WIDE_CAMERA)
+    span = CameraRange("none", height=(0.6, 1.1), yaw=20.0, avoid=WIDE_CAMERA)
     with pytest.raises(ValueError, match="no pose"):
         sample_camera(np.random.default_rng(0), np.zeros(3), span)
 
@@ -184,7 +200,7 @@ def test_image_size_and_fov_reach_the_render_and_deprojection_stays_exact() -> N
 
 
 @pytest.mark.parametrize("family", ["shelf", "table", "drawer"])
-@pytest.mark.parametrize("span", ["wide", "heldout"])
+@pytest.mark.parametrize("span", ["wide", "train", "heldout"])
 def test_a_randomised_camera_sees_the_furniture(family: str, span: str) -> None:
     with generate_world(family, 3, camera_range=camera_range(span), num_objects=2) as world:
         scene = scene_from_world(world)
