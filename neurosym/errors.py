@@ -48,6 +48,10 @@ class SourceError(NeurosymError):
         self.message = message
         super().__init__(self.render())
 
+    def __reduce__(self) -> tuple:
+        """Rebuilt from its parts: an error raised in a worker process reaches the parent."""
+        return type(self), (self.path, self.source, self.span, self.message)
+
     def render(self) -> str:
         if self.span is None:
             return f"{self.path}: {self.message}"

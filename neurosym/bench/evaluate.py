@@ -419,7 +419,10 @@ def _work(shared: _Shared, job: _Job) -> TaskResult:
     with tempfile.TemporaryDirectory(prefix="neurosym-eval-") as work:
         for name, data in job.files.items():
             (Path(work) / name).write_bytes(data)
-        return run_task(replace(job.task, folder=Path(work)), shared.config, successor, domain)
+        try:
+            return run_task(replace(job.task, folder=Path(work)), shared.config, successor, domain)
+        except NeurosymError as exc:  # name the task's own files, not this private copy
+            raise NeurosymError(str(exc).replace(work, str(job.task.folder))) from None
 
 
 def save_result(result: TaskResult, path: Path) -> None:

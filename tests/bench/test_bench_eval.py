@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -191,3 +194,17 @@ def test_table_and_chart(oracle_run, tmp_path):
     assert "| oracle | 1.00 [0.44, 1.00] | 1.00 [0.44, 1.00] | 1.00 [0.61, 1.00] |" in table
     plot_success([summary, summary], tmp_path / "chart.png")
     assert (tmp_path / "chart.png").stat().st_size > 1000
+
+
+def test_a_bad_goal_in_a_worker_ends_eval_with_status_2(tiny_tasks, tmp_path) -> None:
+    """Before SourceError pickled, the pool's result thread died on it and eval hung."""
+    broken = tmp_path / "tasks"
+    shutil.copytree(tiny_tasks.folder, broken)
+    (broken / "task_0001" / "goal.g").write_text("on(red_box,\n")
+    argv = [sys.executable, "-m", "neurosym", "eval", str(broken), "--model", "oracle"]
+    run = subprocess.run(
+        [*argv, "--workers", "2", "--quiet"], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 2, run.stderr
+    assert f"{broken / 'task_0001' / 'goal.g'}:1:12" in run.stderr, run.stderr
+    assert "Traceback" not in run.stderr
