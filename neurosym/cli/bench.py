@@ -79,7 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--library",
         choices=LIBRARIES,
         default="classic",
-        help="object library: classic (the shipped model's; default) or extended (adds "
+        help="object library: classic (the original objects; default) or extended (adds "
         "random_urdfs meshes, bars, thin plates, tall bottles, small and large cubes)",
     )
     t.add_argument(

@@ -8,7 +8,7 @@ import json
 from neurosym.cli.engine_args import add_ray_argument, open_engine
 from neurosym.errors import NeurosymError
 
-#: The default families (the shipped model's); every family is in neurosym.sim.furniture.FAMILIES.
+#: The default families (the original three); every family is in neurosym.sim.furniture.FAMILIES.
 ORIGINAL_FAMILIES = ("shelf", "table", "drawer")
 
 
@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument(
         "--library",
         default="classic",
-        help="object library: classic (the shipped model's; default) or extended (adds "
+        help="object library: classic (the original objects; default) or extended (adds "
         "random_urdfs meshes, bars, thin plates, tall bottles, small and large cubes)",
     )
     c.add_argument(

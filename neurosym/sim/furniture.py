@@ -2,7 +2,7 @@
 
 The original families (``shelf``, ``table``, ``drawer``) are axis-aligned
 and every part of them is one component (``neurosym.sim.parts``), so their
-relation boxes are exactly the union of their pieces; the shipped model was
+relation boxes are exactly the union of their pieces; the first shipped model was
 trained on them and their names and numbers are kept as they were.  The
 procedural families (``neurosym.sim.procedural``) compose furniture from
 parts, turn it, and randomise how finely it is segmented.
@@ -275,7 +275,7 @@ FAMILY_SPECS: dict[str, FamilySpec] = {
 }
 #: Every family's name, the original three first (dataset environment indices).
 FAMILIES: tuple[str, ...] = tuple(FAMILY_SPECS)
-#: The families the shipped model was trained on.
+#: The families the first shipped model was trained on.
 ORIGINAL_FAMILIES: tuple[str, ...] = ("shelf", "table", "drawer")
 
 

@@ -4,7 +4,7 @@ The held-out split exists to measure generalisation, so it differs from the
 training split in two ways a model could overfit to: shape *parameters*
 (flat boxes, tall cans) and whole *meshes*.  Two libraries share that rule:
 
-- ``classic``, the one the shipped model was trained on (and still the
+- ``classic``, the one the first shipped model was trained on (and still the
   default, so its data stays reproducible): boxes, chip boxes, cans and 44
   vetted meshes, held out by a fixed list of mesh ids.
 - ``extended``: the classic shapes plus primitive variations (elongated bars,
@@ -143,7 +143,7 @@ def mesh_split(folder: str) -> str:
     A mesh is held out when the first byte of the SHA-256 of its folder name
     is below ``HELDOUT_SHARE * 256``: deterministic, independent of the order
     or number of meshes, and the same on every machine.  The classic meshes
-    keep the split the shipped model was trained with, so no mesh it saw in
+    keep the split the first shipped model was trained with, so no mesh it saw in
     training is ever held out.
     """
     key = f"mesh_{folder}"
