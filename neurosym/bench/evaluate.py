@@ -266,9 +266,13 @@ def _open_loop(
     return _finish(tally, scene, task, domain, execution.after, category)
 
 
-#: The closed loop's stops (neurosym.closed_loop.STOPS) as the benchmark's categories; a
-#: loop that ends on the planner's "the goal holds" is judged on full geometry (_finish).
+#: The closed loop's stops (neurosym.closed_loop.STOPS) as the benchmark's categories, should
+#: the goal not hold on full geometry (_finish).  This loop never replans "never" and its
+#: executor does not judge, so the first three do not occur; they are named all the same.
 LOOP_CATEGORIES = {
+    "goal_holds": "goal_failed",
+    "halted": "skill_failed",
+    "plan_done": "goal_failed",
     "predicted_done": "goal_failed",
     "no_plan": "no_plan",
     "lost": "no_plan",

@@ -115,6 +115,13 @@ def test_closed_loop_oracle_solves_one_task(tiny_tasks, tmp_path, memory):
     assert result.plans == result.steps_executed + 1  # one plan per step, one that finds it done
 
 
+def test_every_stop_of_the_loop_has_a_category():
+    from neurosym.closed_loop import STOPS
+
+    assert set(evaluate_module.LOOP_CATEGORIES) == set(STOPS)
+    assert set(evaluate_module.LOOP_CATEGORIES.values()) <= set(CATEGORIES)
+
+
 def two_step_task(tiny_tasks):
     return type(tiny_tasks)(
         tiny_tasks.folder, tiny_tasks.settings, [t for t in tiny_tasks.tasks if t.k == 2][:1]
