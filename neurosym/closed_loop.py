@@ -34,11 +34,13 @@ from neurosym.memory import (
     save_memory,
 )
 from neurosym.plan import Plan, PlanStep, StepOutcome, save_plan
+from neurosym.planner.avoid import Avoid
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
 from neurosym.scene import Scene, limit_points, save_scene
+from neurosym.tried_steps import TriedSteps
 
 REPLAN_MODES = ("each", "never")
 #: A placement whose target lies this close (metres) to that of the placement just done,
@@ -232,9 +234,11 @@ def plan_once(
     domain: Domain,
     planner: str,
     search: SearchConfig,
+    avoid: Avoid | None = None,
 ) -> tuple[Plan, dict]:
-    """Search for a plan on ``scene``; returns it and its search tree as JSON."""
-    result = planner_class(planner)(successor, scene, goal, domain, search).run()
+    """Search for a plan on ``scene`` that does not begin with a step of ``avoid``;
+    returns it and its search tree as JSON."""
+    result = planner_class(planner)(successor, scene, goal, domain, search, avoid).run()
     result.stats["planner"] = planner
     result.stats["successor"] = successor.name
     plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
@@ -324,6 +328,7 @@ def run_closed_loop(
         memory.update((), {}, scene)
         require_seen(full_goal, memory)
     text = goal_text(full_goal)
+    tried = TriedSteps()
     steps: list[LoopStep] = []
     pending: list[PlanStep] = []
     planned = False
@@ -353,6 +358,7 @@ def run_closed_loop(
         planning, thinned = limit_points(observed_only(belief))
         if thinned:
             say(f"  {thinned}")
+        movable = movability(planning, successor)
         replanned = config.replan == "each" or not planned
         if replanned:
             lost = [n for n in named_segments(full_goal) if n not in planning.names]
@@ -360,16 +366,15 @@ def run_closed_loop(
                 stop = "lost"
                 reason = f"the goal names {', '.join(lost)}, out of view and not remembered"
                 break
-            goal = compile_goal(
-                goal_source,
-                planning,
-                domain,
-                movable=movability(planning, successor),
-                path=goal_path,
-            )
+            goal = compile_goal(goal_source, planning, domain, movable=movable, path=goal_path)
             cap = left if config.search.time_cap is None else min(config.search.time_cap, left)
             search = replace(config.search, time_cap=cap)
-            plan, tree = plan_once(successor, planning, goal, domain, config.planner, search)
+            avoid = tried.avoid(planning, movable, domain)
+            if avoid:
+                say(f"  not beginning with {len(avoid.actions)} step(s) tried from here before")
+            plan, tree = plan_once(
+                successor, planning, goal, domain, config.planner, search, avoid
+            )
             if log is not None:
                 log.plan(k, plan, tree)
             if on_plan is not None:
@@ -411,6 +416,7 @@ def run_closed_loop(
         outcome, after = execute_and_remember(
             executor, step, planning, memory, successor, domain, config.motion
         )
+        tried.add(step, outcome.ok, planning, movable)
         unobserved = after.unobserved_names
         record = LoopStep(
             index=k,

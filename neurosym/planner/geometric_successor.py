@@ -31,7 +31,7 @@ from neurosym.lang.domain import Domain
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.geometry import Aim, SceneGeometry, SkillGeometry, skill_geometries
-from neurosym.planner.placement import Outcome
+from neurosym.planner.placement import REASONS, Outcome, rested_boxes
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer, WorldModel
 from neurosym.scene import Scene
 
@@ -58,18 +58,20 @@ class GeometricSuccessor:
         self.stats = SuccessorStats()
 
     def initial(self, scene: Scene) -> Prediction:
-        """The observed scene: its boxes, and the model's reading of it (B = 1)."""
+        """The observed scene: its boxes (objects reaching down to what carries them), and
+        the model's reading of it (B = 1)."""
         with Timer(self.stats, "encode_seconds"):
             out = self.model.encode(scene)
             known = scene.movable()
             movable = out.movable[0] >= BELIEF if known is None else known
             geometry = SceneGeometry.of(scene, self.domain, movable)
             boxes = scene.boxes()
+            lo = rested_boxes(boxes.lo, boxes.hi, movable, geometry.hosts)
             pred = Prediction(
                 out.states,
                 out.relations,
                 out.movable.astype(np.float32),
-                boxes.lo[None].astype(np.float64),
+                lo[None],
                 boxes.hi[None].astype(np.float64),
                 np.ones(1, bool),
                 anchor=None if out.centre is None else out.centre.astype(np.float64),
@@ -101,12 +103,18 @@ class GeometricSuccessor:
         return geometry.propose(lo, hi, target, aim, n, rng, uniform_fraction, pred.scene)
 
     def judge(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> Outcome | None:
-        """Whether each action can work on its row's state; None for skills without geometry."""
+        """Whether each action can work on its row's state; None for skills without geometry.
+
+        At a root that carries steps to avoid, those are turned down as ``tried``.
+        """
         geometry = self.skills.get(actions.skill)
         if geometry is None:
             return None
         o = np.asarray(actions.target, int)
-        return geometry.judge(parent.lo[rows], parent.hi[rows], o, actions.params, parent.scene)
+        outcome = geometry.judge(parent.lo[rows], parent.hi[rows], o, actions.params, parent.scene)
+        if parent.avoid:
+            outcome.reason[outcome.works & parent.avoid.matches(actions)] = REASONS.index("tried")
+        return outcome
 
     def land(self, parent: Prediction, rows: np.ndarray, actions: ActionBatch) -> np.ndarray:
         """(B,) the supports uniform parameters land on, their heights set to land there."""

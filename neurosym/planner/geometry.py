@@ -26,6 +26,9 @@ from neurosym.planner.surfaces import Surfaces
 from neurosym.relations import settle_batch
 from neurosym.scene import Scene
 
+#: Times a uniform release is landed again on the top it meets (:meth:`PlaceGeometry.land`).
+LANDINGS = 4
+
 
 @dataclass(frozen=True)
 class SceneGeometry:
@@ -167,8 +170,15 @@ class PlaceGeometry(SkillGeometry):
         and the spot on it by (x, y)."""
         x, y, z = self.values(params)
         h = scene.hosts
-        bottom, carrier = settle_batch(lo, hi, o, x, y, z, h.hosts, h.open_tops, h.topless)
-        params[:, self.columns[2]] = np.where(carrier >= 0, bottom, 0.0)
+        for _ in range(LANDINGS):
+            # Released at the top it landed on, the object meets any top a little higher
+            # under its footprint (a tray's rim): land again until the release rests there.
+            bottom, carrier = settle_batch(lo, hi, o, x, y, z, h.hosts, h.open_tops, h.topless)
+            bottom = np.where(carrier >= 0, bottom, 0.0)
+            if np.array_equal(bottom, z):
+                break
+            z = bottom
+        params[:, self.columns[2]] = z
         return carrier
 
 

@@ -57,6 +57,12 @@ COLUMN = 1.5
 DROP_LIMIT = 0.035
 #: The bottom-centre must lie this far (metres) inside the footprint of what carries it.
 BALANCE_MARGIN = 0.005
+#: A release more than this (metres) below where the object comes to rest meets what
+#: carries it on the way down.
+RELEASE_SLACK = 0.005
+#: An object's box whose bottom lies more than this (metres) above what carries it is
+#: extended down to it (:func:`rested_boxes`).
+REST_GAP = 0.01
 
 
 @dataclass(frozen=True)
@@ -87,6 +93,31 @@ class Hosts:
             known_containers(scene, domain),
             frames(scene, domain),
         )
+
+
+def rested_boxes(lo: np.ndarray, hi: np.ndarray, movable: np.ndarray, hosts: Hosts) -> np.ndarray:
+    """(S, 3) the box corners ``lo`` of one scene, each object's reaching down to what carries it.
+
+    A camera that sees an object only from above (in a bin, behind another)
+    gives a box as flat as its top face: carried elsewhere, such a box would
+    slip past what the object hits.  Objects rest on something, so an object's
+    bottom goes down to where it would settle (:func:`settle_batch`, released
+    at its own bottom) when that lies more than :data:`REST_GAP` below it.
+    """
+    lo = np.array(lo, np.float64)
+    o = np.flatnonzero(np.asarray(movable, bool) & np.isfinite(lo).all(axis=1))
+    if not len(o):
+        return lo
+    centre = (lo[o] + hi[o]) / 2.0
+    many_lo = np.repeat(lo[None], len(o), axis=0)
+    many_hi = np.repeat(np.asarray(hi, np.float64)[None], len(o), axis=0)
+    bottom, _ = settle_batch(
+        many_lo, many_hi, o, centre[:, 0], centre[:, 1], lo[o, 2],
+        hosts.hosts, hosts.open_tops, hosts.topless,
+    )  # fmt: skip
+    floating = bottom < lo[o, 2] - REST_GAP
+    lo[o[floating], 2] = bottom[floating]
+    return lo
 
 
 def collides_batch(
@@ -139,6 +170,7 @@ REASONS: tuple[str, ...] = (
     "pusher_room",  # no room for the pusher behind the object
     "path_blocked",  # something is in the way of the push
     "off_support",  # the push slides it off (or over the edge of) its support
+    "tried",  # a closed loop already took this step from here (neurosym.planner.avoid)
 )
 
 
@@ -263,10 +295,14 @@ def _no_surface(
     if surfaces is None:
         return np.zeros(len(o), bool)
     rows = np.arange(len(o))
-    c = np.maximum(carrier, 0)
-    on_top = (carrier >= 0) & np.isclose(bottom, hi[rows, c, 2])
     half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
-    return on_top & ~surfaces.support(lo, carrier, x, y, half)
+    return _on_carrier_top(hi, carrier, bottom) & ~surfaces.support(lo, carrier, x, y, half)
+
+
+def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> np.ndarray:
+    """(B,) the object rests on its carrier's box top (not on the floor, not lowered into it)."""
+    c = np.maximum(carrier, 0)
+    return (carrier >= 0) & np.isclose(bottom, hi[np.arange(len(carrier)), c, 2])
 
 
 def place_batch(
@@ -292,6 +328,10 @@ def place_batch(
     new_lo = np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, np.maximum(z, bottom)], axis=1)
     spot_lo, spot_hi = _moved(lo, hi, o, new_lo)
     occupied = collides_batch(spot_lo, spot_hi, o, hosts.walls)
+    # Released below the top it would rest on, the object is lowered into what is there (a
+    # flat object on the aimed support), and the skill stops short of its target.  (Into a
+    # container the floor's height is assumed, not seen: no such test there.)
+    occupied |= _on_carrier_top(hi, carrier, bottom) & (bottom > z + RELEASE_SLACK)
     if free is not None:
         occupied |= free.blocked(spot_lo[rows, o], spot_hi[rows, o])
     reason = _first_failure(

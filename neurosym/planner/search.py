@@ -23,6 +23,7 @@ from neurosym.grounding import BELIEF
 from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
+from neurosym.planner.avoid import Avoid
 from neurosym.planner.budget import Budget, Exhausted, resolve_budget, unmet_literals
 from neurosym.planner.choices import Choice, ChoiceGenerator
 from neurosym.planner.geometric_successor import GeometricSuccessor
@@ -147,6 +148,7 @@ class Planner(ABC):
     """What every planner holds: the problem, its budget, a seeded generator and a tree.
 
     One instance plans one goal on one scene; ``run()`` returns the result.
+    ``avoid`` names first steps the plan may not take (a closed loop's tried steps).
     """
 
     name = "planner"
@@ -158,9 +160,11 @@ class Planner(ABC):
         goal: Goal,
         domain: Domain,
         config: SearchConfig,
+        avoid: Avoid | None = None,
     ) -> None:
         self.successor, self.scene, self.goal, self.domain = successor, scene, goal, domain
         self.config = config
+        self.avoid = avoid
         self.rng = np.random.default_rng(config.seed)
         self.choices = ChoiceGenerator(scene, domain, goal)
         self.budget = Budget(0, 0, 0.0)
@@ -177,7 +181,7 @@ class Planner(ABC):
         searches (the Python API's Planner, a benchmark's worker).
         """
         self.successor.stats = SuccessorStats()
-        root = self.successor.initial(self.scene)
+        root = replace(self.successor.initial(self.scene), avoid=self.avoid)
         scores = score_prediction(self.goal, self.domain, root, self.config.threshold)
         cfg = self.config
         unmet = unmet_literals(self.goal, scores.literals[0], cfg.threshold)
@@ -217,8 +221,9 @@ class BestFirstSearch(Planner):
         goal: Goal,
         domain: Domain,
         config: SearchConfig,
+        avoid: Avoid | None = None,
     ) -> None:
-        super().__init__(successor, scene, goal, domain, config)
+        super().__init__(successor, scene, goal, domain, config, avoid)
         self.seen: set[bytes] = set()
         self.scene_movable = np.zeros(scene.num_segments)
         self.generated = 0

@@ -34,7 +34,9 @@ class Prediction:
     the model's own centre estimate, whose change from step to step moves
     the boxes (None: the model predicts no motion of its own), and ``scene``
     the geometry shared by every state planned from one observation
-    (:class:`neurosym.planner.geometry.SceneGeometry`).
+    (:class:`neurosym.planner.geometry.SceneGeometry`).  ``avoid`` is set on a
+    search's root only: the first steps it may not take
+    (:class:`neurosym.planner.avoid.Avoid`).
     """
 
     states: Any
@@ -45,6 +47,7 @@ class Prediction:
     valid: np.ndarray
     anchor: np.ndarray | None = None
     scene: Any = None
+    avoid: Any = None
 
     def __len__(self) -> int:
         return int(self.relations.shape[0])

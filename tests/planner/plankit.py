@@ -112,12 +112,12 @@ def goal(text: str, scene: Scene) -> Goal:
 
 
 def solve(
-    scene: Scene, text: str, planner=BestFirstSearch, successor=None, **settings
+    scene: Scene, text: str, planner=BestFirstSearch, successor=None, avoid=None, **settings
 ) -> tuple[SearchResult, float]:
     """Run a planner; returns the result and the wall-clock seconds of ``run()``."""
     d = domain()
     successor = successor or oracle()
-    search = planner(successor, scene, goal(text, scene), d, SearchConfig(**settings))
+    search = planner(successor, scene, goal(text, scene), d, SearchConfig(**settings), avoid)
     start = time.perf_counter()
     result = search.run()
     return result, time.perf_counter() - start

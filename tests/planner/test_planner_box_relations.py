@@ -68,3 +68,22 @@ def test_batches_match_single_states():
     batch = box_relations(np.stack([lo, moved_lo]), np.stack([hi, moved_hi]), RELATIONS)
     assert np.array_equal(batch[0], box_relations(lo, hi, RELATIONS))
     assert np.array_equal(batch[1], box_relations(moved_lo, moved_hi, RELATIONS))
+
+
+TABLE = ((-0.5, 0.2, 0.0), (0.5, 1.0, 0.377))
+TRAY = ((-0.35, 0.6, 0.378), (-0.05, 0.9, 0.401))  # stands on the table
+IN_TRAY = ((-0.27, 0.7, 0.392), (-0.16, 0.82, 0.419))  # 1.5 cm above the table's top
+BESIDE = ((0.1, 0.4, 0.377), (0.2, 0.5, 0.45))  # on the table, clear of the tray
+
+
+def test_what_a_tray_carries_does_not_touch_the_table_under_it():
+    from neurosym.planner.box_relations import carried_between, touching
+
+    lo, hi = arrays(TABLE, TRAY, IN_TRAY, BESIDE)
+    between = carried_between(lo, hi)
+    assert between[2, 0] and not between[1, 0] and not between[3, 0] and not between[2, 1]
+    near = touching(lo, hi, 0.02)  # the planner's tolerant gap test
+    assert not near[2, 0] and not near[0, 2]  # through the tray
+    assert near[2, 1] and near[1, 0] and near[3, 0]
+    # Batched states give the same answer per state.
+    assert np.array_equal(touching(lo[None].repeat(2, 0), hi[None].repeat(2, 0), 0.02)[1], near)

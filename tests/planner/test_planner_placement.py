@@ -447,3 +447,48 @@ def test_nothing_rests_on_a_frame_top():
     )
     assert place(lo, hi, A, 0.0, 0.6, top, plain) is not None
     assert place(lo, hi, A, 0.0, 0.6, top, topless) is None  # a 28 cm drop onto the layer
+
+
+# --------------------------------------------------------------------------- resting boxes
+
+
+def test_a_release_below_a_flat_object_under_the_spot_is_occupied():
+    from placekit import place_reason
+
+    plate = ((-0.3, 0.7, TABLE_TOP), (-0.2, 0.8, TABLE_TOP + 0.012))  # 1.2 cm thin
+    lo, hi = boxes(plate)
+    hosts = hosts_with_objects(1)
+    # Aimed at the table's top, the box would come down on the plate: stopped short.
+    assert place_reason(lo, hi, B, -0.25, 0.75, TABLE_TOP, hosts) == "occupied"
+    # Released at the plate's top it stacks on it, and beside the plate it rests on the table.
+    assert place_reason(lo, hi, B, -0.25, 0.75, TABLE_TOP + 0.012, hosts) == ""
+    assert place_reason(lo, hi, B, -0.3, 0.4, TABLE_TOP, hosts) == ""
+
+
+def test_an_object_seen_only_from_above_reaches_down_to_what_carries_it():
+    from neurosym.planner.placement import REST_GAP, rested_boxes
+
+    in_bin = ((0.15, 0.55, TABLE_TOP + 0.04), (0.2, 0.6, TABLE_TOP + 0.04))  # its top face
+    hovering = ((-0.3, 0.7, TABLE_TOP + REST_GAP / 2), (-0.25, 0.75, TABLE_TOP + 0.05))
+    lo, hi = boxes(in_bin, hovering)
+    movable = np.array([False, False, True, True, True, True])
+    rested = rested_boxes(lo, hi, movable, hosts_with_objects(2))
+    assert rested[4, 2] == pytest.approx(TABLE_TOP + CONTAINER_FLOOR)  # the bin's floor
+    assert rested[5, 2] == lo[5, 2]  # within REST_GAP of the table: left as seen
+    np.testing.assert_array_equal(np.delete(rested, 4, axis=0), np.delete(lo, 4, axis=0))
+
+
+def test_a_uniform_release_at_the_table_over_a_tray_lands_on_the_tray():
+    from plankit import domain, flat_scene
+
+    from neurosym.planner.geometry import SceneGeometry, skill_geometries
+
+    s = flat_scene()  # the tray: a 2 cm slab on the table's right half
+    geometry = SceneGeometry.of(s, domain(), np.array([k == "object" for k in s.kind]))
+    place_skill = skill_geometries(domain())["pick_place"]
+    b = s.boxes()
+    red, tray = s.index("red_box"), s.index("tray")
+    # Centred 1 cm inside the tray's left edge: the box overhangs onto the table.
+    params = np.array([[float(b.lo[tray, 0]) + 0.01, 0.6, TABLE_TOP - 0.01]])
+    support = place_skill.land(b.lo[None], b.hi[None], np.array([red]), params, geometry)
+    assert support.tolist() == [tray] and params[0, 2] == pytest.approx(b.hi[tray, 2])
