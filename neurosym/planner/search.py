@@ -433,6 +433,58 @@ class BestFirstSearch(Planner):
             params[block] = refit(batch.params[block][order], skill, k, self.rng)
         return ActionBatch(batch.skill, batch.target, batch.support, params)
 
+    def _shorten(self, end: Node, clock: Clock) -> tuple[Node, int]:
+        """The plan ending at ``end`` without the steps it does not need, and how many.
+
+        A plan is found when a child reaches the goal, so a step whose only use
+        was to reach a state where a workable proposal happened to be drawn
+        (a push aside before the placement that needed none) stays in it, and a
+        closed loop replanning after that step gets the same detour again.  Each
+        step in turn is left out and the rest replayed from the root on the
+        successor (same parameters, geometry and preconditions checked); where
+        the goal is still predicted to hold, the shorter plan is kept.
+        """
+        actions = [self.tree.nodes[i].action for i in self.tree.path(end.id)[1:]]
+        dropped = 0
+        i = 0
+        while i < len(actions) and len(actions) > 1 and clock.affordable() > len(actions):
+            replayed = self._replay(actions[:i] + actions[i + 1 :])
+            if replayed is None:
+                i += 1
+                continue
+            end = replayed
+            actions = actions[:i] + actions[i + 1 :]
+            dropped += 1
+        return end, dropped
+
+    def _replay(self, actions: list) -> Node | None:
+        """The actions applied one by one from the root, as tree nodes; None unless each is
+        allowed and workable where it is taken and the goal holds after the last."""
+        pred, index = self.tree.nodes[0].ref
+        steps = []
+        for a in actions:
+            choice = Choice(a.skill, a.target, a.support)
+            allowed = self.choices.precondition_probability(
+                choice, pred.relations[index][None], pred.movable[index][None]
+            )
+            if allowed[0] < self.config.threshold:
+                return None
+            batch = ActionBatch(
+                a.skill, np.array([a.target]), np.array([a.support]), np.array([a.params], float)
+            )
+            child = self.successor.successors(pred, index, batch)
+            if not child.valid[0]:
+                return None
+            scores = score_prediction(self.goal, self.domain, child, self.config.threshold)
+            steps.append((a, child, scores))
+            pred, index = child, 0
+        if not steps or not steps[-1][2].reached[0]:
+            return None
+        node = self.tree.nodes[0]
+        for a, child, scores in steps:
+            node = self._add(node, a, child, 0, scores, float(scores.heuristic[0]))
+        return node
+
     def run(self) -> SearchResult:
         clock = Clock()
         root_pred, root_scores = self._start(clock)
@@ -469,9 +521,13 @@ class BestFirstSearch(Planner):
         if found is None and stop == "exhausted" and clock.affordable() <= 0:
             stop = "time"  # the last expansion was cut short by the clock
         end = found or max(self.tree.nodes, key=lambda n: (n.score, -n.depth, -n.id))
+        dropped = 0
+        if found is not None:
+            end, dropped = self._shorten(end, clock)
         path = self.tree.path(end.id)
         self.tree.plan = path
         stats = self._stats(clock, self.expanded, self.generated)
+        stats["steps_dropped"] = dropped
         exhausted = None
         if found is None:
             exhausted = Exhausted(stop, budget, clock.elapsed(), self.expanded, at_limit)

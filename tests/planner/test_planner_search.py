@@ -24,9 +24,10 @@ from plankit import (
 
 from neurosym.grounding import literal_probabilities
 from neurosym.lang.domain import default_domain
+from neurosym.planner.actions import Action
 from neurosym.planner.choices import Choice
 from neurosym.planner.scoring import score_prediction
-from neurosym.planner.search import BestFirstSearch, SearchConfig
+from neurosym.planner.search import BestFirstSearch, Clock, SearchConfig
 
 THRESHOLD = 0.5
 
@@ -249,3 +250,26 @@ def test_proposals_the_boxes_accept_come_first():
 
 def planner_scores(planner, pred):
     return score_prediction(planner.goal, planner.domain, pred, planner.config.threshold)
+
+
+def test_a_step_the_plan_does_not_need_is_dropped():
+    scene = flat_scene()
+    result, _ = solve(scene, ONE_STEP)
+    place = result.plan[0].action
+    assert len(result.plan) == 1 and result.stats["steps_dropped"] == 0
+    search = BestFirstSearch(
+        plankit.oracle(), scene, goal(ONE_STEP, scene), default_domain(), SearchConfig()
+    )
+    search.run()
+    green = scene.names.index("green_box")
+    aside = Action("push", green, -1, (-0.05, 0.0))  # pushes green_box, which the goal ignores
+    detour = search._replay([aside, place])
+    assert detour is not None and detour.depth == 2 and detour.goal
+    end, dropped = search._shorten(detour, Clock())
+    assert dropped == 1 and [search.tree.nodes[i].action for i in search.tree.path(end.id)[1:]] == [
+        place
+    ]
+    # A step the goal needs stays: blue_box must leave red_box before red_box can move.
+    stacked = stacked_scene()
+    needed, _ = solve(stacked, CLEAR_FIRST)
+    assert len(needed.plan) == 2 and needed.stats["steps_dropped"] == 0
