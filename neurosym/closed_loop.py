@@ -309,7 +309,7 @@ def run_closed_loop(
 
     Stops when the executor says the goal holds, when the planner finds nothing
     to do, when the goal names a segment that is neither in view nor remembered
-    (only without memory), after ``config.max_steps`` steps or when the wall
+    (without memory, or never seen), after ``config.max_steps`` steps or when the wall
     clock runs out.  ``memory`` continues a memory of earlier observations
     (with ``config.memory``; a new one otherwise).  ``report`` receives one
     line per event, ``on_plan`` every plan the planner returns.
@@ -326,7 +326,6 @@ def run_closed_loop(
         memory = ObjectMemory()
     if memory is not None:
         memory.update((), {}, scene)
-        require_seen(full_goal, memory)
     text = goal_text(full_goal)
     tried = TriedSteps()
     steps: list[LoopStep] = []
@@ -363,8 +362,11 @@ def run_closed_loop(
         if replanned:
             lost = [n for n in named_segments(full_goal) if n not in planning.names]
             if lost:
+                # Without memory, or never seen at all (a camera may miss a thin plate):
+                # there are no points to plan with, and the robot cannot tell where it is.
                 stop = "lost"
-                reason = f"the goal names {', '.join(lost)}, out of view and not remembered"
+                why = "not remembered" if memory is None else "never seen"
+                reason = f"the goal names {', '.join(lost)}, out of view and {why}"
                 break
             goal = compile_goal(goal_source, planning, domain, movable=movable, path=goal_path)
             cap = left if config.search.time_cap is None else min(config.search.time_cap, left)

@@ -30,7 +30,7 @@ from neurosym.memory import (
     save_memory,
 )
 from neurosym.memory.files import memory_arrays
-from neurosym.plan import PlanStep
+from neurosym.plan import PlanStep, StepOutcome
 from neurosym.planner.registry import make_successor
 from neurosym.scene import Scene, load_scene, save_scene, scene_arrays, validate
 
@@ -452,3 +452,26 @@ def test_a_placement_repeats_the_last_only_at_the_same_spot_and_support() -> Non
     assert repeats(near, done) and not repeats(far, done)
     assert not repeats(elsewhere, done) and not repeats(other, done)
     assert not repeats(push, push)  # a push is a displacement: again moves the object further
+
+
+class Still:
+    """An executor whose camera never sees ``red_box`` (listed, without points)."""
+
+    def observe(self):
+        return make_scene(hidden=("red_box",))
+
+    def execute(self, step: PlanStep) -> StepOutcome:
+        return StepOutcome(True)
+
+    def goal_holds(self, goal, domain):
+        return None
+
+
+def test_a_goal_object_never_seen_ends_the_episode_as_lost_not_as_an_error() -> None:
+    domain = default_domain()
+    successor = make_successor("oracle", domain)
+    for memory in (True, False):
+        config = LoopConfig(max_steps=3, time_limit=30.0, memory=memory)
+        episode = run_closed_loop(Still(), "on(red_box, table)", domain, successor, config)
+        assert episode.stop == "lost" and episode.steps == [] and not episode.reached
+        assert ("never seen" if memory else "not remembered") in episode.reason

@@ -105,3 +105,4 @@ def test_the_loop_does_not_retry_a_failed_step_on_an_unchanged_view() -> None:
     assert not same or gap > AVOID_DISTANCE
     assert any("tried from here before" in line for line in lines)
     assert episode.reached
+
