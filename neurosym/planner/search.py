@@ -439,51 +439,61 @@ class BestFirstSearch(Planner):
         A plan is found when a child reaches the goal, so a step whose only use
         was to reach a state where a workable proposal happened to be drawn
         (a push aside before the placement that needed none) stays in it, and a
-        closed loop replanning after that step gets the same detour again.  Each
-        step in turn is left out and the rest replayed from the root on the
-        successor (same parameters, geometry and preconditions checked); where
-        the goal is still predicted to hold, the shorter plan is kept.
+        closed loop replanning after that step gets the same detour again.  The
+        plan is replayed from the root with each step left out in turn (same
+        parameters; preconditions and geometry checked), all of them in one
+        batch per step; the first that still reaches the goal is kept, and
+        again until none does.
         """
         actions = [self.tree.nodes[i].action for i in self.tree.path(end.id)[1:]]
         dropped = 0
-        i = 0
-        while i < len(actions) and len(actions) > 1 and clock.affordable() > len(actions):
-            replayed = self._replay(actions[:i] + actions[i + 1 :])
-            if replayed is None:
-                i += 1
-                continue
-            end = replayed
-            actions = actions[:i] + actions[i + 1 :]
+        while len(actions) > 1 and clock.affordable() > len(actions) ** 2:
+            unneeded = self._first_unneeded(actions)
+            if unneeded is None:
+                break
+            actions.pop(unneeded)
             dropped += 1
-        return end, dropped
+        return (self._branch(actions), dropped) if dropped else (end, 0)
 
-    def _replay(self, actions: list) -> Node | None:
-        """The actions applied one by one from the root, as tree nodes; None unless each is
-        allowed and workable where it is taken and the goal holds after the last."""
-        pred, index = self.tree.nodes[0].ref
-        steps = []
+    def _branch(self, actions: list) -> Node:
+        """The actions applied one by one from the root, added to the tree; the last node."""
+        node, (pred, index) = self.tree.nodes[0], self.tree.nodes[0].ref
         for a in actions:
-            choice = Choice(a.skill, a.target, a.support)
-            allowed = self.choices.precondition_probability(
-                choice, pred.relations[index][None], pred.movable[index][None]
-            )
-            if allowed[0] < self.config.threshold:
-                return None
-            batch = ActionBatch(
-                a.skill, np.array([a.target]), np.array([a.support]), np.array([a.params], float)
-            )
-            child = self.successor.successors(pred, index, batch)
-            if not child.valid[0]:
-                return None
+            child = self.successor.successors(pred, index, _one(a))
             scores = score_prediction(self.goal, self.domain, child, self.config.threshold)
-            steps.append((a, child, scores))
-            pred, index = child, 0
-        if not steps or not steps[-1][2].reached[0]:
-            return None
-        node = self.tree.nodes[0]
-        for a, child, scores in steps:
             node = self._add(node, a, child, 0, scores, float(scores.heuristic[0]))
+            pred, index = child, 0
         return node
+
+    def _first_unneeded(self, actions: list) -> int | None:
+        """The first step the plan reaches the goal without; None where each is needed."""
+        k = len(actions)
+        plans = [actions[:i] + actions[i + 1 :] for i in range(k)]
+        pred, rows = self.tree.nodes[0].ref[0], np.zeros(k, int)
+        alive = np.ones(k, bool)
+        for depth in range(k - 1):
+            for c in np.flatnonzero(alive):
+                a = plans[c][depth]
+                allowed = self.choices.precondition_probability(
+                    Choice(a.skill, a.target, a.support),
+                    pred.relations[rows[c]][None],
+                    pred.movable[rows[c]][None],
+                )
+                alive[c] = allowed[0] >= self.config.threshold
+            children, offset = [], 0
+            for skill in sorted({plans[c][depth].skill for c in np.flatnonzero(alive)}):
+                group = [c for c in np.flatnonzero(alive) if plans[c][depth].skill == skill]
+                batch = ActionBatch.concat([_one(plans[c][depth]) for c in group])
+                children.append(self.successor.successors(pred, rows[group], batch))
+                rows[group] = offset + np.arange(len(group))
+                offset += len(group)
+            if not children:
+                return None
+            pred = Prediction.concat(children)
+            alive &= pred.valid[np.minimum(rows, len(pred) - 1)]
+        reached = score_prediction(self.goal, self.domain, pred, self.config.threshold).reached
+        ok = alive & reached[np.minimum(rows, len(pred) - 1)]
+        return int(np.argmax(ok)) if ok.any() else None
 
     def run(self) -> SearchResult:
         clock = Clock()
@@ -535,3 +545,13 @@ class BestFirstSearch(Planner):
         return SearchResult(
             found is not None, [self.tree.nodes[i] for i in path[1:]], self.tree, stats, exhausted
         )
+
+
+def _one(action) -> ActionBatch:
+    """One action as a batch of one."""
+    return ActionBatch(
+        action.skill,
+        np.array([action.target]),
+        np.array([action.support]),
+        np.array([action.params], float),
+    )

@@ -263,8 +263,10 @@ def test_a_step_the_plan_does_not_need_is_dropped():
     search.run()
     green = scene.names.index("green_box")
     aside = Action("push", green, -1, (-0.05, 0.0))  # pushes green_box, which the goal ignores
-    detour = search._replay([aside, place])
-    assert detour is not None and detour.depth == 2 and detour.goal
+    assert search._first_unneeded([aside, place]) == 0
+    assert search._first_unneeded([place, aside]) == 1
+    detour = search._branch([aside, place])
+    assert detour.depth == 2 and detour.goal
     end, dropped = search._shorten(detour, Clock())
     assert dropped == 1 and [search.tree.nodes[i].action for i in search.tree.path(end.id)[1:]] == [
         place
