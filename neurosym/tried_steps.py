@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurosym.lang.domain import Domain
+from neurosym.memory.motion import step_action
 from neurosym.plan import PlanStep
 from neurosym.planner.actions import Action
 from neurosym.planner.avoid import Avoid
@@ -79,15 +80,8 @@ class TriedSteps:
 
 def as_action(step: PlanStep, scene: Scene, domain: Domain) -> Action | None:
     """``step`` on ``scene``'s segment indices; None where it names a segment not there."""
-    names = scene.names
-    if step.object not in names or (step.support is not None and step.support not in names):
+    if step.object not in scene.names or (
+        step.support is not None and step.support not in scene.names
+    ):
         return None
-    skill = domain.skills.get(step.skill)
-    if skill is None or set(skill.param_names) != set(step.params):
-        return None
-    return Action(
-        step.skill,
-        names.index(step.object),
-        -1 if step.support is None else names.index(step.support),
-        tuple(float(step.params[n]) for n in skill.param_names),
-    )
+    return step_action(step, scene, domain).action(0)

@@ -36,6 +36,16 @@ class ActionBatch:
     support: np.ndarray
     params: np.ndarray
 
+    @classmethod
+    def of(cls, action: Action) -> ActionBatch:
+        """One action as a batch of one."""
+        return cls(
+            action.skill,
+            np.array([action.target]),
+            np.array([action.support]),
+            np.array([action.params], np.float64),
+        )
+
     def __len__(self) -> int:
         return int(len(self.target))
 

@@ -459,7 +459,7 @@ class BestFirstSearch(Planner):
         """The actions applied one by one from the root, added to the tree; the last node."""
         node, (pred, index) = self.tree.nodes[0], self.tree.nodes[0].ref
         for a in actions:
-            child = self.successor.successors(pred, index, _one(a))
+            child = self.successor.successors(pred, index, ActionBatch.of(a))
             scores = score_prediction(self.goal, self.domain, child, self.config.threshold)
             node = self._add(node, a, child, 0, scores, float(scores.heuristic[0]))
             pred, index = child, 0
@@ -483,7 +483,7 @@ class BestFirstSearch(Planner):
             children, offset = [], 0
             for skill in sorted({plans[c][depth].skill for c in np.flatnonzero(alive)}):
                 group = [c for c in np.flatnonzero(alive) if plans[c][depth].skill == skill]
-                batch = ActionBatch.concat([_one(plans[c][depth]) for c in group])
+                batch = ActionBatch.concat([ActionBatch.of(plans[c][depth]) for c in group])
                 children.append(self.successor.successors(pred, rows[group], batch))
                 rows[group] = offset + np.arange(len(group))
                 offset += len(group)
@@ -546,12 +546,3 @@ class BestFirstSearch(Planner):
             found is not None, [self.tree.nodes[i] for i in path[1:]], self.tree, stats, exhausted
         )
 
-
-def _one(action) -> ActionBatch:
-    """One action as a batch of one."""
-    return ActionBatch(
-        action.skill,
-        np.array([action.target]),
-        np.array([action.support]),
-        np.array([action.params], float),
-    )
