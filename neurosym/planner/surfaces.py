@@ -24,6 +24,10 @@ surface; open ones are not surface:
   that segment is tall (the longest shadow a camera above 45 degrees casts);
 - a single empty cell between two surface cells is a sampling gap.
 
+Hidden cells continue the surface only inside the convex hull of the
+segment's own points: a low camera's shadow behind an object runs on past a
+turned desk's far edge, still inside the desk's box.
+
 Cells are a few centimetres wide, coarser than where an edge runs: an object
 whose centre is a few millimetres past a turned table's edge sits over a cell
 that holds surface points, and falls when released.  So each surface cell
@@ -64,6 +68,8 @@ ANGLE_BIN = np.radians(0.5)
 STANDS_ON = 0.02
 #: A point hides what lies this much (metres) farther on its ray, not less.
 OCCLUSION_SLACK = 0.02
+#: Strip width (metres) of the outline whose convex hull bounds a segment's hidden surface.
+HULL_STEP = 0.005
 #: Scene key holding the camera's pose (4, 4), when the sensor knows it.
 CAMERA_KEY = "camera_to_world"
 
@@ -249,12 +255,71 @@ def _height_map(
         hidden = view.hides(spots, on)
         if enclosed.any():  # other furniture's depth image only where it could count
             hidden[enclosed] |= view.hides(spots[enclosed], beside)
+    hidden &= within_hull(centres, pts[:, :2])
     top[tuple(np.argwhere(empty)[hidden].T)] = True
     gaps = empty & ~top
     between = np.zeros_like(top)
     between[1:-1, :] |= top[:-2, :] & top[2:, :]
     between[:, 1:-1] |= top[:, :-2] & top[:, 2:]
     return top | (gaps & between)
+
+
+def within_hull(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N,) ``xy`` lies inside the convex hull of ``points`` (M, 2), edges included.
+
+    A hidden cell continues the surface only within the hull of what was seen
+    of the segment: the long shadow that a low camera sees behind an object
+    reaches past the far edge of a turned desk, where nothing would carry it.
+    """
+    hull = _convex_hull(points)
+    if len(xy) == 0 or len(hull) < 3:
+        return np.zeros(len(xy), bool)
+    edge = np.roll(hull, -1, axis=0) - hull  # counter-clockwise
+    rel = xy[:, None, :] - hull[None]
+    cross = edge[None, :, 0] * rel[..., 1] - edge[None, :, 1] * rel[..., 0]
+    return np.all(cross >= -1e-9, axis=1)
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """(H, 2) the convex hull of ``points`` counter-clockwise (Andrew's monotone chain).
+
+    The chain runs over the points' outline only (:func:`_outline`), a few
+    hundred points for a segment of tens of thousands.
+    """
+    pts = np.unique(_outline(np.asarray(points, np.float64)), axis=0)
+    if len(pts) < 3:
+        return pts
+
+    def turn(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    def chain(seq: np.ndarray) -> list[np.ndarray]:
+        out: list[np.ndarray] = []
+        for p in seq:
+            while len(out) >= 2 and turn(out[-2], out[-1], p) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = chain(pts), chain(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _outline(points: np.ndarray, step: float = HULL_STEP) -> np.ndarray:
+    """The points lowest and highest in y per x-strip of width ``step``, and in x per y-strip.
+
+    Every other point lies between two of them within its strip, so their hull
+    is the points' hull to within ``step``.
+    """
+    keep = []
+    for axis in (0, 1):
+        strip = np.floor(points[:, axis] / step)
+        order = np.lexsort((points[:, 1 - axis], strip))
+        s = strip[order]
+        first = np.r_[True, s[1:] != s[:-1]]
+        last = np.r_[s[1:] != s[:-1], True]
+        keep.append(order[first | last])
+    return points[np.unique(np.concatenate(keep))]
 
 
 def _enclosed(seen: np.ndarray) -> np.ndarray:

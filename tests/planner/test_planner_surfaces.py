@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from placekit import place_reason
 from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.lang.domain import default_domain
 from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
-from neurosym.planner.surfaces import Surfaces, camera_eye
+from neurosym.planner.surfaces import Surfaces, camera_eye, within_hull
 from neurosym.scene import Scene
 
 BOX_LO, BOX_HI = (-0.02, 0.38, TOP), (0.02, 0.42, TOP + 0.04)
@@ -159,3 +161,45 @@ def test_a_turned_boards_box_behind_its_wall_is_no_surface():
     assert np.all(b.lo[0, :2] < behind) and np.all(behind < b.hi[0, :2])  # in the board's box
     assert judge(s, *behind) == "no_surface"
     assert judge(s, 0.0, 0.6) == ""  # on the board
+
+
+def test_a_low_cameras_shadow_past_a_turned_edge_is_no_surface():
+    # A tall crate near a turned table's far edge, seen from a low camera: its shadow
+    # runs on past the edge, inside the table's box, where nothing would carry a box.
+    eye = np.array([0.0, -0.6, 0.55])
+    crate_lo, crate_hi = np.array([-0.175, 0.62, TOP]), np.array([0.025, 0.67, TOP + 0.25])
+    turn = turned_table()[1]
+
+    def seen(pts: np.ndarray) -> np.ndarray:
+        t = np.linspace(0.0, 0.99, 200)[None, :, None]
+        ray = eye + t * (pts[:, None, :] - eye)
+        inside = np.all((ray > crate_lo) & (ray < crate_hi), axis=2)
+        return ~inside.any(axis=1)
+
+    local = grid(-0.3, 0.3, -0.2, 0.2, TOP)
+    top = np.column_stack([local[:, :2] @ turn.T + (0.0, 0.6), local[:, 2]])
+    table = np.concatenate([top[seen(top)], legs(-0.2, 0.2, 0.45, 0.75)])
+    parts = {
+        "table": ("environment", "support", table),
+        "crate": ("object", "box", cube(crate_lo, crate_hi)),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }  # fmt: skip
+    s = scene(parts, eye=tuple(eye))
+    past, behind = turn @ (0.0, 0.3) + (0.0, 0.6), turn @ (0.0, 0.17) + (0.0, 0.6)
+    b = s.boxes()
+    assert np.all(b.lo[0, :2] < past) and np.all(past < b.hi[0, :2])  # in the table's box
+    assert not seen(np.array([[*past, TOP], [*behind, TOP]])).any()  # both in the shadow
+    assert judge(s, *past) == "no_surface"
+    assert judge(s, *behind) == ""  # the shadow on the table still carries
+
+
+
+@given(st.lists(st.tuples(st.integers(-100, 100), st.integers(-100, 100)), min_size=1, max_size=40))
+def test_the_hull_holds_its_points_and_nothing_outside(xy):
+    pts = np.array(xy, float) / 100.0
+    if np.linalg.matrix_rank(pts - pts[0]) == 2:  # a flat set has no inside
+        assert within_hull(pts, pts).all()
+        assert within_hull(pts.mean(axis=0, keepdims=True), pts).all()
+    else:
+        assert not within_hull(pts, pts).any()
+    assert not within_hull(pts.max(axis=0, keepdims=True) + 0.01, pts).any()
