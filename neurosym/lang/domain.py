@@ -17,7 +17,7 @@ from functools import lru_cache
 import numpy as np
 
 from neurosym.errors import DomainError, Span
-from neurosym.lang.formula import And, Atom, Formula, Not, Or, Quantified
+from neurosym.lang.formula import And, Atom, Formula, Not, Or, Quantified, Var
 from neurosym.lang.syntax import read_source, suggestion, word_list
 from neurosym.resources import domain_path
 
@@ -110,6 +110,31 @@ class Domain:
     def predicates(self) -> tuple[str, ...]:
         """Every name a formula may use: relations, ``movable``, derived predicates."""
         return (*self.relations, MOVABLE, *self.derived)
+
+    def on_arguments_only(self, predicate: str, _seen: frozenset[str] = frozenset()) -> bool:
+        """Whether ``predicate``'s truth depends only on its arguments' relations.
+
+        Base relations and ``movable`` do; a derived predicate does unless it
+        quantifies over other segments (``clear``: nothing is on it) or names
+        one.  A planner counts the objects a goal needs moved by it.
+        """
+        if predicate in self.relations or predicate == MOVABLE:
+            return True
+        if predicate not in self.derived or predicate in _seen:
+            return False
+        seen = _seen | {predicate}
+
+        def local(f: Formula) -> bool:
+            if isinstance(f, Atom):
+                vars_only = all(isinstance(a, Var) for a in f.args)
+                return vars_only and self.on_arguments_only(f.predicate, seen)
+            if isinstance(f, Not):
+                return local(f.body)
+            if isinstance(f, And | Or):
+                return all(local(p) for p in f.parts)
+            return False  # a quantifier ranges over other segments
+
+        return local(self.derived[predicate].body)
 
     def param_types(self, predicate: str) -> tuple[str, ...]:
         """The type of each argument of a known predicate (``segment`` where untyped)."""

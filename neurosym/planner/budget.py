@@ -12,9 +12,11 @@ limit it hit and how far it got, so that the user knows what to raise.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 
+from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 
 #: Shallowest default depth (every goal gets at least this many steps).
@@ -43,6 +45,51 @@ def unmet_literals(goal: Goal, literal_probs: np.ndarray, threshold: float) -> i
     """Fewest literals below ``threshold`` in any disjunct, for (L,) literal probabilities."""
     probs = np.asarray(literal_probs, np.float64)
     return min(int(np.sum(probs[list(d)] < threshold)) for d in goal.disjunct_indices)
+
+
+def fewest_moves(
+    goal: Goal,
+    literal_probs: np.ndarray,
+    threshold: float,
+    movable: np.ndarray,
+    domain: Domain,
+    cap: int,
+) -> int:
+    """Fewest objects a plan must move for some disjunct to hold, counted up to ``cap``.
+
+    A literal that does not hold yet and depends on its arguments only
+    (:meth:`Domain.on_arguments_only`) changes only when one of its objects
+    (``movable`` (S,)) moves, so the objects a plan moves must meet every such
+    literal of the disjunct; any other (``clear``, say) may change when
+    anything moves and asks for one move.  A plan no longer than this has no
+    step to spare, and the search skips replaying it without each step.  A
+    push that shoves a second object moves two with one step: that plan is
+    then taken as it is.  0 when no disjunct can be met by moving objects.
+    """
+    probs = np.asarray(literal_probs, np.float64)
+    best = None
+    for cols in goal.disjunct_indices:
+        unmet = [goal.literals[c] for c in cols if probs[c] < threshold]
+        base = [lit for lit in unmet if domain.on_arguments_only(lit.predicate)]
+        meets = [frozenset(a for a in lit.args if movable[a]) for lit in base]
+        if any(not m for m in meets):
+            continue
+        n = _fewest_hitting(meets, len(unmet) > len(base), cap)
+        best = n if best is None else min(best, n)
+    return best or 0
+
+
+def _fewest_hitting(sets: list[frozenset], any_move: bool, cap: int) -> int:
+    """Size of the smallest set meeting every one of ``sets`` (nonempty if ``any_move``),
+    or ``cap`` where none smaller than it does."""
+    if not sets:
+        return min(int(any_move), cap)
+    objects = sorted(set().union(*sets))
+    for size in range(1, cap):
+        for chosen in combinations(objects, size):
+            if all(m.intersection(chosen) for m in sets):
+                return size
+    return cap
 
 
 def resolve_budget(

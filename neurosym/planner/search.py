@@ -24,7 +24,13 @@ from neurosym.lang.domain import Domain
 from neurosym.lang.goal import Goal
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.avoid import Avoid
-from neurosym.planner.budget import Budget, Exhausted, resolve_budget, unmet_literals
+from neurosym.planner.budget import (
+    Budget,
+    Exhausted,
+    fewest_moves,
+    resolve_budget,
+    unmet_literals,
+)
 from neurosym.planner.choices import Choice, ChoiceGenerator
 from neurosym.planner.geometric_successor import GeometricSuccessor
 from neurosym.planner.geometry import Aim
@@ -443,9 +449,22 @@ class BestFirstSearch(Planner):
         plan is replayed from the root with each step left out in turn (same
         parameters; preconditions and geometry checked), all of them in one
         batch per step; the first that still reaches the goal is kept, and
-        again until none does.
+        again until none does.  A plan that moves no more objects than the
+        goal needs moved (:func:`fewest_moves`) has no step to spare and is
+        not replayed.
         """
         actions = [self.tree.nodes[i].action for i in self.tree.path(end.id)[1:]]
+        root = self.tree.nodes[0]
+        needed = fewest_moves(
+            self.goal,
+            root.literals,
+            self.config.threshold,
+            root.ref[0].movable[0],
+            self.domain,
+            cap=len(actions),
+        )
+        if needed >= len(actions):
+            return end, 0
         dropped = 0
         while len(actions) > 1 and clock.affordable() > len(actions) ** 2:
             unneeded = self._first_unneeded(actions)

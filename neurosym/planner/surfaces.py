@@ -68,8 +68,8 @@ ANGLE_BIN = np.radians(0.5)
 STANDS_ON = 0.02
 #: A point hides what lies this much (metres) farther on its ray, not less.
 OCCLUSION_SLACK = 0.02
-#: Strip width (metres) of the outline whose convex hull bounds a segment's hidden surface.
-HULL_STEP = 0.005
+#: Directions whose extreme points bound a segment's hull before its chain is run.
+HULL_DIRECTIONS = 32
 #: Scene key holding the camera's pose (4, 4), when the sensor knows it.
 CAMERA_KEY = "camera_to_world"
 
@@ -255,7 +255,8 @@ def _height_map(
         hidden = view.hides(spots, on)
         if enclosed.any():  # other furniture's depth image only where it could count
             hidden[enclosed] |= view.hides(spots[enclosed], beside)
-    hidden &= within_hull(centres, pts[:, :2])
+    if hidden.any():
+        hidden[hidden] = within_hull(centres[hidden], pts[:, :2])
     top[tuple(np.argwhere(empty)[hidden].T)] = True
     gaps = empty & ~top
     between = np.zeros_like(top)
@@ -283,10 +284,18 @@ def within_hull(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
 def _convex_hull(points: np.ndarray) -> np.ndarray:
     """(H, 2) the convex hull of ``points`` counter-clockwise (Andrew's monotone chain).
 
-    The chain runs over the points' outline only (:func:`_outline`), a few
-    hundred points for a segment of tens of thousands.
+    Points strictly inside the polygon of the extreme points along
+    :data:`HULL_DIRECTIONS` directions are no hull vertices and are dropped
+    first (Akl and Toussaint), which leaves the chain a few dozen of a
+    segment's thousands.
     """
-    pts = np.unique(_outline(np.asarray(points, np.float64)), axis=0)
+    pts = np.asarray(points, np.float64)
+    angles = np.linspace(0.0, 2.0 * np.pi, HULL_DIRECTIONS, endpoint=False)
+    order = np.argmax(pts @ np.stack([np.cos(angles), np.sin(angles)]), axis=0)
+    corners = [int(k) for n, k in enumerate(order) if k != order[n - 1]]  # counter-clockwise
+    if len(set(corners)) >= 3:
+        pts = pts[~_strictly_inside(pts, pts[corners])]
+    pts = np.unique(pts, axis=0)
     if len(pts) < 3:
         return pts
 
@@ -305,21 +314,11 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _outline(points: np.ndarray, step: float = HULL_STEP) -> np.ndarray:
-    """The points lowest and highest in y per x-strip of width ``step``, and in x per y-strip.
-
-    Every other point lies between two of them within its strip, so their hull
-    is the points' hull to within ``step``.
-    """
-    keep = []
-    for axis in (0, 1):
-        strip = np.floor(points[:, axis] / step)
-        order = np.lexsort((points[:, 1 - axis], strip))
-        s = strip[order]
-        first = np.r_[True, s[1:] != s[:-1]]
-        last = np.r_[s[1:] != s[:-1], True]
-        keep.append(order[first | last])
-    return points[np.unique(np.concatenate(keep))]
+def _strictly_inside(xy: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """(N,) ``xy`` lies strictly inside the convex ``polygon`` (counter-clockwise)."""
+    edge = np.roll(polygon, -1, axis=0) - polygon
+    rel = xy[:, None, :] - polygon[None]
+    return np.all(edge[None, :, 0] * rel[..., 1] - edge[None, :, 1] * rel[..., 0] > 1e-12, axis=1)
 
 
 def _enclosed(seen: np.ndarray) -> np.ndarray:

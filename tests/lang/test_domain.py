@@ -272,3 +272,12 @@ def test_load_domain_errors(tmp_path):
         load_domain(path)
     assert str(info.value).startswith(f"{path}:3:21: unknown predicate 'lft' (did you mean "
                                       f"'left'?).")
+
+
+def test_which_predicates_depend_on_their_arguments_only():
+    d = default_domain()
+    assert d.on_arguments_only("left") and d.on_arguments_only("movable")
+    assert d.on_arguments_only("on") and d.on_arguments_only("supported")  # relations of a, b
+    assert not d.on_arguments_only("clear")  # nothing on it: every other object counts
+    assert not d.on_arguments_only("empty")
+    assert not d.on_arguments_only("no_such_predicate")

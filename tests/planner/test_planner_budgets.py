@@ -9,11 +9,14 @@ from plankit import (
     THREE_STEP,
     SoftOracle,
     flat_scene,
+    goal,
     solve,
     stacked_scene,
 )
 
 from neurosym.errors import NeurosymError
+from neurosym.lang.domain import default_domain
+from neurosym.planner.budget import fewest_moves
 from neurosym.planner.search import SearchConfig
 
 #: Seconds allowed beyond +10 % of a time limit for set-up (first successor call, scoring).
@@ -129,3 +132,22 @@ def test_soft_oracle_still_solves_with_enough_depth():
 def test_settings_no_search_can_run_with_are_user_errors(setting):
     with pytest.raises(NeurosymError, match=next(iter(setting))):
         SearchConfig(**setting)
+
+
+def moves(text: str, holding: tuple[str, ...] = (), cap: int = 8) -> int:
+    scene = flat_scene()
+    g = goal(text, scene)
+    probs = np.array([1.0 if lit.text in holding else 0.0 for lit in g.literals])
+    movable = np.array([k == "object" for k in scene.kind])
+    return fewest_moves(g, probs, 0.5, movable, default_domain(), cap)
+
+
+def test_fewest_moves_counts_the_objects_that_must_move():
+    assert moves("on(red_box, tray) and on(blue_box, tray)") == 2
+    assert moves("on(red_box, tray) and left(red_box, green_box)") == 1  # red_box meets both
+    assert moves("on(red_box, tray) and on(blue_box, tray)", holding=("on(blue_box, tray)",)) == 1
+    assert moves("on(red_box, tray) and on(blue_box, tray) or on(green_box, tray)") == 1
+    assert moves("on(red_box, tray) and on(blue_box, tray) and on(green_box, tray)", cap=2) == 2
+    assert moves("on(tray, table)") == 0  # no object to move: no bound
+    assert moves("clear(tray)") == 1  # whatever is on the tray, one move
+

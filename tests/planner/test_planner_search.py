@@ -275,3 +275,20 @@ def test_a_step_the_plan_does_not_need_is_dropped():
     stacked = stacked_scene()
     needed, _ = solve(stacked, CLEAR_FIRST)
     assert len(needed.plan) == 2 and needed.stats["steps_dropped"] == 0
+
+
+def test_a_plan_as_short_as_its_goal_allows_is_not_replayed(monkeypatch):
+    scene = flat_scene()
+    text = "on(red_box, tray) and on(green_box, tray)"  # two objects move: no step to spare
+    search = BestFirstSearch(
+        plankit.oracle(), scene, goal(text, scene), default_domain(), SearchConfig()
+    )
+    result = search.run()
+    assert result.found and len(result.plan) == 2
+
+    def replay(actions):
+        raise AssertionError("replayed a plan with no step to spare")
+
+    monkeypatch.setattr(search, "_first_unneeded", replay)
+    end = result.tree.nodes[result.tree.plan[-1]]
+    assert search._shorten(end, Clock()) == (end, 0)
