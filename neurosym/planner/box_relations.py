@@ -63,13 +63,30 @@ def carried_between(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.einsum("...ac,...cs->...as", under.astype(np.int32), stands.astype(np.int32)) > 0
 
 
-def touching(lo: np.ndarray, hi: np.ndarray, tolerance: float = CONTACT_TOLERANCE) -> np.ndarray:
+def touching(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    tolerance: float = CONTACT_TOLERANCE,
+    fixed: np.ndarray | None = None,
+) -> np.ndarray:
     """(..., S, S) boxes within ``tolerance`` of each other, enclosure-aware and not through
-    what carries one of them (module doc)."""
+    what carries one of them (module doc).
+
+    Two parts of the furniture (``fixed`` (S,)) are built together: a recessed
+    basin's box floats inside its desk's, and still the basin is held by the
+    desk, so that what stands on the desk relates to the basin beside it.
+    """
     inner = enclosed(lo, hi) | carried_between(lo, hi)
-    return (box_gap(Boxes(lo, hi)) <= tolerance) & ~inner & ~np.swapaxes(inner, -1, -2)
+    inner = inner | np.swapaxes(inner, -1, -2)
+    if fixed is not None:
+        inner &= ~(fixed[:, None] & fixed[None, :])
+    return (box_gap(Boxes(lo, hi)) <= tolerance) & ~inner
 
 
-def box_relations(lo: np.ndarray, hi: np.ndarray, relations: tuple[str, ...]) -> np.ndarray:
-    """(..., S, S, R) relations of boxes (..., S, 3) with the enclosure-aware contact."""
-    return relation_tensor(Boxes(lo, hi), contact=touching(lo, hi), relations=relations)
+def box_relations(
+    lo: np.ndarray, hi: np.ndarray, relations: tuple[str, ...], fixed: np.ndarray | None = None
+) -> np.ndarray:
+    """(..., S, S, R) relations of boxes (..., S, 3) with the enclosure-aware contact;
+    ``fixed`` (S,) marks the furniture (:func:`touching`)."""
+    contact = touching(lo, hi, fixed=fixed)
+    return relation_tensor(Boxes(lo, hi), contact=contact, relations=relations)

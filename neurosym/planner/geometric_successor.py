@@ -176,7 +176,8 @@ class GeometricSuccessor:
         :data:`GEOMETRY_DISCOUNT` of its probability, and search still ranks
         by the model.
         """
-        holds = box_relations(pred.lo, pred.hi, self.domain.relations)
+        fixed = ~pred.scene.movable
+        holds = box_relations(pred.lo, pred.hi, self.domain.relations, fixed)
         if pred.relations is None:
             pred.relations = holds.astype(np.float32)
             return
@@ -185,7 +186,7 @@ class GeometricSuccessor:
         if self.contact is not None:
             # Partial views leave gaps of a few millimetres between boxes that touch, so
             # contact is contradicted only by a clear gap.
-            holds[..., self.contact] = touching(pred.lo, pred.hi, CONTACT_GAP)
+            holds[..., self.contact] = touching(pred.lo, pred.hi, CONTACT_GAP, fixed)
         pred.relations = np.where(holds, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
 
 

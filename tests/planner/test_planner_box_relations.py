@@ -87,3 +87,20 @@ def test_what_a_tray_carries_does_not_touch_the_table_under_it():
     assert near[2, 1] and near[1, 0] and near[3, 0]
     # Batched states give the same answer per state.
     assert np.array_equal(touching(lo[None].repeat(2, 0), hi[None].repeat(2, 0), 0.02)[1], near)
+
+
+def test_a_basin_floating_in_its_desk_is_held_by_it():
+    # A recessed basin's box floats inside the desk's (legs to top); an object stands on
+    # the desk to the basin's right.  Furniture parts are built together: they touch.
+    desk = ((0.0, 0.3, 0.0), (0.8, 0.9, 0.7))
+    basin = ((0.1, 0.4, 0.6), (0.4, 0.7, 0.7))
+    can = ((0.55, 0.5, 0.7), (0.6, 0.55, 0.8))
+    lo, hi = arrays(desk, basin, can)
+    assert enclosed(lo, hi)[1, 0]
+    fixed = np.array([True, True, False])
+    unaware = box_relations(lo, hi, RELATIONS)
+    aware = box_relations(lo, hi, RELATIONS, fixed)
+    assert not unaware[0, 1, CONTACT] and not unaware[2, 1, RIGHT]
+    assert aware[0, 1, CONTACT] and aware[1, 0, CONTACT]
+    assert aware[2, 1, RIGHT] and aware[1, 2, LEFT]
+    assert np.array_equal(np.delete(aware, 1, 0)[:, [0, 2]], np.delete(unaware, 1, 0)[:, [0, 2]])
