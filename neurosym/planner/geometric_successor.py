@@ -32,6 +32,7 @@ from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.geometry import Aim, SceneGeometry, SkillGeometry, skill_geometries
 from neurosym.planner.placement import REASONS, Outcome, rested_boxes
+from neurosym.planner.strays import without_strays
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer, WorldModel
 from neurosym.scene import Scene
 
@@ -58,12 +59,13 @@ class GeometricSuccessor:
         self.stats = SuccessorStats()
 
     def initial(self, scene: Scene) -> Prediction:
-        """The observed scene: its boxes (objects reaching down to what carries them), and
-        the model's reading of it (B = 1)."""
+        """The observed scene: its boxes (objects reaching down to what carries them, without
+        stray patches), and the model's reading of it (B = 1)."""
         with Timer(self.stats, "encode_seconds"):
             out = self.model.encode(scene)
             known = scene.movable()
             movable = out.movable[0] >= BELIEF if known is None else known
+            scene = without_strays(scene, movable)
             geometry = SceneGeometry.of(scene, self.domain, movable)
             boxes = scene.boxes()
             lo = rested_boxes(boxes.lo, boxes.hi, movable, geometry.hosts)

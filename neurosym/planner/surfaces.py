@@ -26,7 +26,10 @@ surface; open ones are not surface:
 
 Hidden cells continue the surface only inside the convex hull of the
 segment's own points: a low camera's shadow behind an object runs on past a
-turned desk's far edge, still inside the desk's box.
+turned desk's far edge, still inside the desk's box.  A top the camera sees
+edge-on (under :data:`MIN_ELEVATION`, or from below) shows its front edge
+and nothing behind it; its surface is then taken to be the hull of all its
+points (legs and edges mark a turned desk's corners, which its box does not).
 
 Cells are a few centimetres wide, coarser than where an edge runs: an object
 whose centre is a few millimetres past a turned table's edge sits over a cell
@@ -70,6 +73,8 @@ STANDS_ON = 0.02
 OCCLUSION_SLACK = 0.02
 #: Directions whose extreme points bound a segment's hull before its chain is run.
 HULL_DIRECTIONS = 32
+#: A top the camera sees at a lower elevation (radians) than this is mapped by its hull.
+MIN_ELEVATION = np.radians(5.0)
 #: Scene key holding the camera's pose (4, 4), when the sensor knows it.
 CAMERA_KEY = "camera_to_world"
 
@@ -113,6 +118,13 @@ class Surfaces:
             if not len(pts):
                 continue
             side = _cell_side(pts, boxes.lo[i], boxes.hi[i])
+            if eye is not None and _edge_on(eye, boxes.lo[i], boxes.hi[i]):
+                extent = float(np.max(boxes.hi[i, :2] - boxes.lo[i, :2]))
+                side = side or max(CELL_MAX, extent / GRID_MAX + 1e-9)
+                mapped[i], cell[i] = True, side
+                top[i] = _hull_cells(pts, boxes.lo[i], boxes.hi[i], side)
+                extremes[i] = _extremes(pts[:0], boxes.lo[i], boxes.hi[i], side, top[i])
+                continue
             if side is None:
                 continue
             mapped[i] = True
@@ -206,6 +218,30 @@ def camera_eye(scene: Scene) -> np.ndarray | None:
             f"camera-to-world matrix (metres), got {pose.dtype} {pose.shape}."
         )
     return pose[:3, 3].astype(np.float64)
+
+
+def _hull_cells(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float) -> np.ndarray:
+    """(G, G) the cells whose whole square lies inside the hull of the points (x, y)."""
+    n = _cells_along(lo, hi, cell)
+    ij = np.argwhere(np.ones(n, bool))
+    inside = np.ones(len(ij), bool)
+    for corner in ((0, 0), (1, 0), (0, 1), (1, 1)):
+        inside &= within_hull(lo[:2] + (ij + corner) * cell, pts[:, :2])
+    grid = np.zeros((GRID_MAX, GRID_MAX), bool)
+    grid[tuple(ij[inside].T)] = True
+    return grid
+
+
+def _edge_on(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the camera sees the box's top at under :data:`MIN_ELEVATION` (or from below).
+
+    A camera level with a desk's top sees its front edge and none of the
+    surface behind it: the top's points would say there is no surface, where
+    the objects standing on it say there is.
+    """
+    centre = (lo[:2] + hi[:2]) / 2.0
+    rise = eye[2] - hi[2]
+    return bool(np.arctan2(rise, np.linalg.norm(centre - eye[:2])) < MIN_ELEVATION)
 
 
 def _cell_side(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float | None:
@@ -359,6 +395,8 @@ def _extremes(
     ij = _cell_of(rel, cell, _cells_along(lo, hi, cell))
     keep = top[ij[:, 0], ij[:, 1]]
     rel, ij = rel[keep], ij[keep]
+    if not len(rel):
+        return out
     flat = ij[:, 0] * GRID_MAX + ij[:, 1]
     for k, d in enumerate(DIRECTIONS):
         # By cell, then along d: each cell's last point is its extreme.

@@ -203,3 +203,37 @@ def test_the_hull_holds_its_points_and_nothing_outside(xy):
     else:
         assert not within_hull(pts, pts).any()
     assert not within_hull(pts.max(axis=0, keepdims=True) + 0.01, pts).any()
+
+
+def test_a_top_seen_edge_on_is_its_box():
+    # A camera level with the table sees the top's front edge and nothing behind it.
+    edge = grid(-0.4, 0.4, 0.3, 0.33, TOP)
+    front = np.column_stack([edge[:, 0], np.full(len(edge), 0.3), edge[:, 2] - 0.01])
+    table = np.concatenate([edge, front, legs(-0.4, 0.4, 0.3, 0.9)])
+    parts = {
+        "table": ("environment", "support", table),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }
+    level, above = scene(parts, eye=(0.0, -0.6, TOP + 0.02)), scene(parts, eye=(0.0, -0.6, 1.2))
+    assert judge(level, 0.0, 0.7) == ""  # behind the edge, within what was seen of the table
+    assert judge(above, 0.0, 0.7) == "no_surface"  # seen from above, that is open
+
+
+def test_a_turned_top_seen_edge_on_carries_within_its_corners():
+    # Only a turned table's legs and front edge are seen; its box's corners are no table.
+    s, turn = turned_table()
+    pts = s.segment_points(0)
+    local = (pts[:, :2] - (0.0, 0.6)) @ turn  # world to the table's own frame
+    front = pts[(local[:, 1] < -0.17) | (pts[:, 2] < TOP - 0.005)]
+    corners = turn @ np.array([[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]]).T
+    poles = [np.column_stack([np.full(20, x), np.full(20, y), np.linspace(0, TOP, 20)])
+             for x, y in (corners.T + (0.0, 0.6))]  # fmt: skip
+    parts = {
+        "table": ("environment", "support", np.concatenate([front, *poles])),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }
+    level = scene(parts, eye=(0.0, -0.6, TOP + 0.02))
+    b = level.boxes()
+    corner = b.lo[0, :2] + 0.03  # inside the box, outside the turned top
+    assert judge(level, *corner) == "no_surface"
+    assert judge(level, *(turn @ (0.1, 0.1) + (0.0, 0.6))) == ""  # behind the edge, on it
