@@ -42,10 +42,6 @@ PUSHER_ROOM = 0.02
 #: Largest step (metres) between the points along a push at which the moved box must be
 #: free of other boxes: thinner than any object the simulator makes.
 PUSH_STEP = 0.01
-#: A pushed box ends this far (metres) inside its carrier's edge on the side it moves
-#: toward: a push goes on a little past its end, and a partial view misses the object's
-#: far side (seed 17: a box pushed to 1.3 cm from a table's back edge fell off).
-PUSH_EDGE_MARGIN = 0.03
 #: How far in front of an overhead part a slid-in object starts (metres), as the skill does.
 ENTRY_MARGIN = 0.02
 #: Vertical play between a slid-in object and the part above it.
@@ -275,23 +271,6 @@ def _clear_of_points_above(free: FreeSpace, lo_o: np.ndarray, hi_o: np.ndarray) 
     return out
 
 
-def _near_edge(
-    end_lo: np.ndarray,
-    end_hi: np.ndarray,
-    lo: np.ndarray,
-    hi: np.ndarray,
-    carrier: np.ndarray,
-    d: np.ndarray,
-) -> np.ndarray:
-    """(B,) a pushed box (B, 3) ends within :data:`PUSH_EDGE_MARGIN` of its carrier's edge
-    on a side the push (B, 3) moves toward (the floor has no edge)."""
-    rows, c = np.arange(len(carrier)), np.maximum(carrier, 0)
-    c_lo, c_hi = lo[rows, c, :2], hi[rows, c, :2]
-    toward_hi = (d[:, :2] > 0) & (end_hi[:, :2] + PUSH_EDGE_MARGIN > c_hi)
-    toward_lo = (d[:, :2] < 0) & (end_lo[:, :2] - PUSH_EDGE_MARGIN < c_lo)
-    return (carrier >= 0) & np.any(toward_hi | toward_lo, axis=1)
-
-
 def balanced_batch(
     lo: np.ndarray, hi: np.ndarray, carrier: np.ndarray, x: np.ndarray, y: np.ndarray
 ) -> np.ndarray:
@@ -407,7 +386,6 @@ def push_batch(
         end_lo, end_hi, o, x, y, start_lo[:, 2], hosts.hosts, hosts.open_tops, hosts.topless
     )
     off = (start_lo[:, 2] - bottom > DROP_LIMIT) | ~balanced_batch(lo, hi, carrier, x, y)
-    off |= _near_edge(end_lo[rows, o], end_hi[rows, o], lo, hi, carrier, d)
     reason = _first_failure(
         ("pusher_room", no_room),
         ("path_blocked", blocked),

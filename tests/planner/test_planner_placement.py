@@ -26,7 +26,6 @@ from neurosym.planner.placement import (
     BALANCE_MARGIN,
     DROP_LIMIT,
     OBJECT_CLEARANCE,
-    PUSH_EDGE_MARGIN,
     PUSHER_ROOM,
     WALL_INSET,
     Hosts,
@@ -353,17 +352,6 @@ def test_push_off_the_table_is_rejected(dy):
     lo, hi = boxes()
     assert push_to(lo, hi, B, 0.0, dy, HOSTS) is None
     assert push_to(lo, hi, B, 0.0, 0.15, HOSTS) is not None
-
-
-def test_a_push_ends_clear_of_the_edge_it_moves_toward():
-    # b's back face starts at y 0.72; the table's back edge is at 0.9.
-    lo, hi = boxes()
-    to_edge = 0.9 - 0.72
-    assert push_to(lo, hi, B, 0.0, to_edge - PUSH_EDGE_MARGIN + 0.005, HOSTS) is None
-    assert push_to(lo, hi, B, 0.0, to_edge - PUSH_EDGE_MARGIN - 0.005, HOSTS) is not None
-    near = lo.copy(), hi.copy()
-    near[0][B, 1], near[1][B, 1] = 0.86, 0.89  # 1 cm from the back edge already
-    assert push_to(*near, B, 0.0, -0.1, HOSTS) is not None  # away from it: fine
 
 
 def test_push_into_an_object_on_the_way_is_rejected():
