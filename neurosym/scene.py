@@ -59,6 +59,14 @@ class Scene:
     def index(self, name: str) -> int:
         return self.names.index(name)
 
+    def keeping(self, keep: np.ndarray) -> Scene:
+        """The scene with only the points where ``keep`` (N,) is true; segments stay listed."""
+        rgb = self.rgb[keep] if self.rgb is not None else None
+        return Scene(
+            self.points[keep], self.segment[keep], self.names, rgb, self.kind, self.types,
+            self.extra, self.path,
+        )
+
     def segment_points(self, i: int) -> np.ndarray:
         return self.points[self.segment == i]
 
@@ -416,11 +424,7 @@ def limit_points(
         own = np.flatnonzero(scene.segment == i)
         keep[own] = False
         keep[rng.choice(own, budget, replace=False)] = True
-    rgb = scene.rgb[keep] if scene.rgb is not None else None
-    thinned = Scene(
-        scene.points[keep], scene.segment[keep], scene.names, rgb, scene.kind, scene.types,
-        scene.extra, scene.path,
-    )
+    thinned = scene.keeping(keep)
     listed = ", ".join(f"{scene.names[i]} ({counts[i]})" for i in over)
     note = (
         f"{scene.path or '<scene>'}: note: {len(over)} segment(s) have more than {budget} points "

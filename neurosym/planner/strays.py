@@ -79,10 +79,4 @@ def without_strays(scene: Scene, movable: np.ndarray) -> Scene:
         own = np.flatnonzero(scene.segment == i)
         if len(own):
             keep[own] = main_body(scene.points[own])
-    if keep.all():
-        return scene
-    rgb = scene.rgb[keep] if scene.rgb is not None else None
-    return Scene(
-        scene.points[keep], scene.segment[keep], scene.names, rgb, scene.kind, scene.types,
-        scene.extra, scene.path,
-    )
+    return scene if keep.all() else scene.keeping(keep)

@@ -311,10 +311,7 @@ def within_hull(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
     hull = _convex_hull(points)
     if len(xy) == 0 or len(hull) < 3:
         return np.zeros(len(xy), bool)
-    edge = np.roll(hull, -1, axis=0) - hull  # counter-clockwise
-    rel = xy[:, None, :] - hull[None]
-    cross = edge[None, :, 0] * rel[..., 1] - edge[None, :, 1] * rel[..., 0]
-    return np.all(cross >= -1e-9, axis=1)
+    return _inside_by(xy, hull) >= -1e-9
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray:
@@ -330,7 +327,7 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     order = np.argmax(pts @ np.stack([np.cos(angles), np.sin(angles)]), axis=0)
     corners = [int(k) for n, k in enumerate(order) if k != order[n - 1]]  # counter-clockwise
     if len(set(corners)) >= 3:
-        pts = pts[~_strictly_inside(pts, pts[corners])]
+        pts = pts[_inside_by(pts, pts[corners]) <= 1e-12]  # on or outside the polygon
     pts = np.unique(pts, axis=0)
     if len(pts) < 3:
         return pts
@@ -350,11 +347,12 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _strictly_inside(xy: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """(N,) ``xy`` lies strictly inside the convex ``polygon`` (counter-clockwise)."""
+def _inside_by(xy: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """(N,) how far inside the convex ``polygon`` (counter-clockwise) each of ``xy`` lies, as
+    the least cross product with its edges: positive inside, zero on an edge."""
     edge = np.roll(polygon, -1, axis=0) - polygon
     rel = xy[:, None, :] - polygon[None]
-    return np.all(edge[None, :, 0] * rel[..., 1] - edge[None, :, 1] * rel[..., 0] > 1e-12, axis=1)
+    return np.min(edge[None, :, 0] * rel[..., 1] - edge[None, :, 1] * rel[..., 0], axis=1)
 
 
 def _enclosed(seen: np.ndarray) -> np.ndarray:
