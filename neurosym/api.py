@@ -35,7 +35,7 @@ from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
 from neurosym.planner.threads import use_planning_threads
 from neurosym.planner.tree import SearchTree
-from neurosym.scene import Scene, load_scene
+from neurosym.scene import Scene, limit_points, load_scene
 
 #: What a scene argument may be: a scene file's path or a loaded scene.
 SceneLike = Scene | str | os.PathLike
@@ -48,13 +48,15 @@ class Solution:
     """Everything one search produced: the plan, and what it was planned for and how.
 
     :meth:`Planner.solve` returns only ``plan``; the command line also writes
-    the tree and reports on the scene and goal it planned with.
+    the tree and reports on the scene and goal it planned with.  ``scene`` is
+    the scene as planned, after thinning; ``notes`` says what was thinned.
     """
 
     scene: Scene
     goal: Goal
     plan: Plan
     tree: SearchTree
+    notes: tuple[str, ...] = ()
 
 
 def as_scene(scene: SceneLike) -> Scene:
@@ -182,14 +184,20 @@ class Planner:
         self.successor: Successor = make_successor(model, self.domain)
 
     def search(self, scene: SceneLike, goal: GoalLike) -> Solution:
-        """Plan for ``goal`` on ``scene``; the plan with its search tree, scene and goal."""
-        scene = as_scene(scene)
+        """Plan for ``goal`` on ``scene``; the plan with its search tree, scene and goal.
+
+        Segments denser than :data:`~neurosym.scene.PLANNING_POINTS_PER_SEGMENT`
+        are thinned first, as ``neurosym solve`` and the closed loop do: the
+        encoder samples 128 points of each segment anyway, and sampling
+        millions would spend the time budget before the search starts.
+        """
+        scene, thinned = limit_points(as_scene(scene))
         goal = self.compile(goal, scene)
         result = self._planner_class(self.successor, scene, goal, self.domain, self.config).run()
         result.stats["planner"] = self.planner
         result.stats["successor"] = self.successor.name
         plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
-        return Solution(scene, goal, plan, result.tree)
+        return Solution(scene, goal, plan, result.tree, (thinned,) if thinned else ())
 
     def solve(self, scene: SceneLike, goal: GoalLike) -> Plan:
         """A plan for ``goal`` on ``scene``: ``plan.found``, ``plan.steps``, ``plan.save(path)``.

@@ -8,12 +8,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from scenekit import tiled
 
 import neurosym
 from neurosym.errors import NeurosymError
 from neurosym.lang.goal import Goal
 from neurosym.plan import load_plan
-from neurosym.scene import Scene
+from neurosym.scene import PLANNING_POINTS_PER_SEGMENT, Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SHELF = ROOT / "examples" / "shelf"
@@ -81,6 +82,17 @@ def test_a_goal_compiled_for_another_scene_is_refused(oracle) -> None:
 def test_a_missing_goal_file_is_reported_as_a_file(oracle) -> None:
     with pytest.raises(NeurosymError, match="no_such_goal.g"):
         oracle.solve(SHELF / "scene.npz", "no_such_goal.g")
+
+
+def test_a_dense_scene_is_thinned_and_the_solution_says_so(oracle) -> None:
+    big = tiled(neurosym.load_scene(SHELF / "scene.npz"), 150_000)
+    assert big.point_counts.max() > PLANNING_POINTS_PER_SEGMENT
+    solution = oracle.search(big, SHELF / "goal.g")
+    assert solution.scene.point_counts.max() == PLANNING_POINTS_PER_SEGMENT
+    (note,) = solution.notes
+    assert "big.npz" in note and "thinned" in note
+    assert solution.plan.found and solution.plan.steps[0].object == "cyan_chips"
+    assert oracle.search(SHELF / "scene.npz", SHELF / "goal.g").notes == ()
 
 
 def test_unknown_search_setting_names_the_known_ones() -> None:

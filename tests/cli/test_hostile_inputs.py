@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 import torch
 from safetensors.torch import load_file, save_file
+from scenekit import tiled
 
 from neurosym.cli import main
 from neurosym.plan import Plan, PlanStep, save_plan
 from neurosym.scene import (
     PLANNING_POINTS_PER_SEGMENT,
-    Scene,
     limit_points,
     load_scene,
     save_scene,
@@ -157,16 +157,6 @@ def test_2_a_truncated_ascii_ply_is_an_error(clouds, tmp_path, capsys):
 
 
 # -- 4: the time limit on large scenes ---------------------------------------------------
-
-
-def tiled(scene: Scene, points: int) -> Scene:
-    """``scene``'s points repeated, jittered by 1 mm, until it has ``points`` points."""
-    reps = -(-points // len(scene.points))
-    pts = np.tile(scene.points, (reps, 1))[:points]
-    pts += np.random.default_rng(0).normal(0.0, 0.001, pts.shape).astype(np.float32)
-    rgb = np.tile(scene.rgb, (reps, 1))[:points] if scene.rgb is not None else None
-    seg = np.tile(scene.segment, reps)[:points]
-    return Scene(pts, seg, scene.names, rgb, scene.kind, scene.types, scene.extra, "big.npz")
 
 
 def test_4_large_scenes_are_thinned_per_segment_before_encoding():
