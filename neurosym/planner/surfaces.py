@@ -26,10 +26,16 @@ surface; open ones are not surface:
 
 Hidden cells continue the surface only inside the convex hull of the
 segment's own points: a low camera's shadow behind an object runs on past a
-turned desk's far edge, still inside the desk's box.  A top the camera sees
-edge-on (under :data:`MIN_ELEVATION`, or from below) shows its front edge
-and nothing behind it; its surface is then taken to be the hull of all its
-points (legs and edges mark a turned desk's corners, which its box does not).
+turned desk's far edge, still inside the desk's box.  With the camera's pose,
+what lies past the shadow decides too: walking away from the camera, it must
+end on seen surface, not on an open cell inside the hull (a can's shadow over
+an L-shaped desk's inner corner ends in the open corner, which the hull
+holds); a shadow that runs to an edge instead needs no open cell beside it.
+A top the camera sees edge-on (under :data:`MIN_ELEVATION`, or from below)
+shows its front edge and nothing behind it; its surface is then the cells of
+the hull of all its points (legs and edges mark a turned desk's corners,
+which its box does not) that lie behind a seen edge: a notch in the front
+shows no edge, and nothing says the top is there.
 
 Cells are a few centimetres wide, coarser than where an edge runs: an object
 whose centre is a few millimetres past a turned table's edge sits over a cell
@@ -123,6 +129,7 @@ class Surfaces:
                 side = side or max(CELL_MAX, extent / GRID_MAX + 1e-9)
                 mapped[i], cell[i] = True, side
                 top[i] = _hull_cells(pts, boxes.lo[i], boxes.hi[i], side)
+                top[i] &= _behind_an_edge(pts, boxes.lo[i], boxes.hi[i], side, eye)
                 extremes[i] = _extremes(pts[:0], boxes.lo[i], boxes.hi[i], side, top[i])
                 continue
             if side is None:
@@ -232,6 +239,30 @@ def _hull_cells(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float) ->
     return grid
 
 
+def _behind_an_edge(
+    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, eye: np.ndarray
+) -> np.ndarray:
+    """(G, G) cells of a top seen edge-on that lie behind its seen edge, from the camera.
+
+    Such a camera sees the top's front edge and nothing behind it; where the
+    top is missing in front (an L-shaped desk's front arm, a notch) it sees
+    no edge at all, and a cell that no seen edge stands before is no
+    surface: on the way from it to the camera no cell holds the top's points.
+    """
+    n = _cells_along(lo, hi, cell)
+    rim = pts[pts[:, 2] >= hi[2] - TOP_TOLERANCE]
+    edge = np.zeros((GRID_MAX, GRID_MAX), bool)
+    edge[tuple(_cell_of(rim[:, :2] - lo[:2], cell, n).T)] = True
+    ij = np.argwhere(np.ones(n, bool) & ~edge[: n[0], : n[1]])
+    xy = lo[:2] + (ij + 0.5) * cell
+    ray = eye[:2] - xy
+    ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
+    ones = np.ones((GRID_MAX, GRID_MAX))
+    behind = edge.copy()
+    behind[tuple(ij.T)] = _first_past(xy, ray, lo, cell, n, ~edge, ones) == 1.0
+    return behind
+
+
 def _edge_on(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     """Whether the camera sees the box's top at under :data:`MIN_ELEVATION` (or from below).
 
@@ -293,12 +324,79 @@ def _height_map(
             hidden[enclosed] |= view.hides(spots[enclosed], beside)
     if hidden.any():
         hidden[hidden] = within_hull(centres[hidden], pts[:, :2])
+    if view is not None and hidden.any():
+        shade = np.zeros_like(top)
+        shade[tuple(np.argwhere(empty)[hidden].T)] = True
+        cells = np.argwhere(grid)
+        inside = np.zeros_like(top)
+        inside[tuple(cells.T)] = within_hull(lo[i, :2] + (cells + 0.5) * cell, pts[:, :2])
+        hidden[hidden] = _surface_goes_on(
+            centres[hidden], view.eye, lo[i], cell, n, top, shade, inside
+        )
     top[tuple(np.argwhere(empty)[hidden].T)] = True
     gaps = empty & ~top
     between = np.zeros_like(top)
     between[1:-1, :] |= top[:-2, :] & top[2:, :]
     between[:, 1:-1] |= top[:, :-2] & top[:, 2:]
     return top | (gaps & between)
+
+
+def _surface_goes_on(
+    xy: np.ndarray,
+    eye: np.ndarray,
+    corner: np.ndarray,
+    cell: float,
+    n: np.ndarray,
+    top: np.ndarray,
+    shade: np.ndarray,
+    inside: np.ndarray,
+) -> np.ndarray:
+    """(M,) the surface goes on under the hidden cells at ``xy``, by what lies past their shadow.
+
+    ``shade`` (G, G) is the shadow (hidden cells), ``inside`` (G, G) the cells
+    inside the segment's hull.  Walking away from the camera, the shadow ends
+    on seen top (the surface goes on behind what hides it) or on an open cell
+    inside the hull: it may hang over a gap, as over the inner corner of an
+    L-shaped desk behind a can, which the camera cannot see is empty.  Where
+    it runs to an edge instead (past the hull or the box: a can at a table's
+    back edge), what lies on both sides of it, across the ray, decides: an
+    open cell inside the hull on either side rules the surface out, seen top
+    or another edge does not.
+    """
+    ends = np.where(inside, top.astype(float), np.nan)
+    ray = xy - eye[:2]
+    ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
+    lands = _first_past(xy, ray, corner, cell, n, shade, ends)
+    edge = np.isnan(lands)
+    across = np.column_stack([-ray[edge, 1], ray[edge, 0]])
+    sides = [_first_past(xy[edge], d, corner, cell, n, shade, ends) for d in (across, -across)]
+    lands[edge] = (sides[0] != 0.0) & (sides[1] != 0.0)
+    return lands == 1.0
+
+
+def _first_past(
+    xy: np.ndarray,
+    ray: np.ndarray,
+    corner: np.ndarray,
+    cell: float,
+    n: np.ndarray,
+    shade: np.ndarray,
+    ends: np.ndarray,
+) -> np.ndarray:
+    """(M,) ``ends`` (G, G) at the first cell out of ``shade`` from ``xy`` along ``ray`` (M, 2),
+    in half-cell steps; NaN where the walk leaves the grid first."""
+    result = np.full(len(xy), np.nan)
+    going = np.ones(len(xy), bool)
+    for k in range(1, int(np.ceil(2 * np.hypot(*n))) + 2):
+        at = np.floor((xy + ray * (k * cell / 2) - corner[:2]) / cell).astype(int)
+        out = (at < 0).any(axis=1) | (at >= n).any(axis=1)
+        a, b = np.clip(at, 0, n - 1).T
+        land = going & ~out & ~shade[a, b]
+        result[land] = ends[a[land], b[land]]
+        going &= ~out & ~land
+        if not going.any():
+            break
+    return result
 
 
 def within_hull(xy: np.ndarray, points: np.ndarray) -> np.ndarray:

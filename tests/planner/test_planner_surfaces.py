@@ -40,6 +40,32 @@ def test_an_l_shaped_top_carries_only_where_it_is():
     assert judge(s, 0.2, 0.75) == "no_surface"  # over the missing corner: its box has a top
 
 
+def test_a_shadow_over_an_l_shaped_tops_missing_corner_is_no_surface():
+    # A tall crate on the front arm, near the inner corner: its shadow covers the front arm
+    # behind it and runs on over the missing corner, which is inside the top's hull.
+    eye = np.array([0.0, -0.6, 1.2])
+    crate_lo, crate_hi = np.array([0.05, 0.45, TOP]), np.array([0.15, 0.5, TOP + 0.25])
+
+    def seen(pts: np.ndarray) -> np.ndarray:
+        t = np.linspace(0.0, 0.99, 200)[None, :, None]
+        ray = eye + t * (pts[:, None, :] - eye)
+        return ~np.all((ray > crate_lo) & (ray < crate_hi), axis=2).any(axis=1)
+
+    top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: (x < 0.0) | (y < 0.6))
+    desk = np.concatenate([top[seen(top)], legs(-0.4, 0.4, 0.3, 0.9)])
+    parts = {
+        "desk": ("environment", "support", desk),
+        "crate": ("object", "box", cube(crate_lo, crate_hi)),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }  # fmt: skip
+    s = scene(parts, eye=tuple(eye))
+    gap, arm = (0.1, 0.72), (0.1, 0.555)
+    assert not seen(np.array([[*gap, TOP], [*arm, TOP]])).any()  # both in the shadow
+    assert within_hull(np.array([gap]), top[:, :2]).all()  # the hull does not rule it out
+    assert judge(s, *gap) == "no_surface"
+    assert judge(s, *arm) == ""  # the shadow on the arm ends on seen top: it carries
+
+
 def test_a_cut_out_is_no_surface():
     hole = lambda x, y: (np.abs(x) < 0.1) & (np.abs(y - 0.6) < 0.1)  # noqa: E731
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
@@ -193,7 +219,6 @@ def test_a_low_cameras_shadow_past_a_turned_edge_is_no_surface():
     assert judge(s, *behind) == ""  # the shadow on the table still carries
 
 
-
 @given(st.lists(st.tuples(st.integers(-100, 100), st.integers(-100, 100)), min_size=1, max_size=40))
 def test_the_hull_holds_its_points_and_nothing_outside(xy):
     pts = np.array(xy, float) / 100.0
@@ -237,3 +262,19 @@ def test_a_turned_top_seen_edge_on_carries_within_its_corners():
     corner = b.lo[0, :2] + 0.03  # inside the box, outside the turned top
     assert judge(level, *corner) == "no_surface"
     assert judge(level, *(turn @ (0.1, 0.1) + (0.0, 0.6))) == ""  # behind the edge, on it
+
+
+def test_a_top_seen_edge_on_carries_only_behind_an_edge_it_shows():
+    # A desk with a notch in its front, seen level: the camera sees the front edge and the
+    # notch's back edge, and nothing of the top where the notch is.
+    notch = lambda x, y: (np.abs(x) < 0.15) & (y < 0.5)  # noqa: E731
+    rim = grid(-0.4, 0.4, 0.3, 0.53, TOP, keep=lambda x, y: ~notch(x, y) & ~notch(x, y - 0.03))
+    legs_ = legs(-0.4, 0.4, 0.3, 0.9)
+    parts = {
+        "desk": ("environment", "support", np.concatenate([rim, legs_])),
+        "box": ("object", "box", cube((-0.3, 0.38, TOP), (-0.26, 0.42, TOP + 0.04))),
+    }
+    level = scene(parts, eye=(0.0, -0.6, TOP + 0.02))
+    assert judge(level, 0.0, 0.38) == "no_surface"  # in the notch: no edge before it
+    assert judge(level, 0.0, 0.7) == ""  # behind the notch's back edge
+    assert judge(level, 0.3, 0.7) == ""  # behind the front edge
