@@ -79,6 +79,8 @@ STANDS_ON = 0.02
 OCCLUSION_SLACK = 0.02
 #: Directions whose extreme points bound a segment's hull before its chain is run.
 HULL_DIRECTIONS = 32
+#: Open cells among a cell and its eight neighbours that make it a gap a shadow can end in.
+OPEN_AREA = 4
 #: A top the camera sees at a lower elevation (radians) than this is mapped by its hull.
 MIN_ELEVATION = np.radians(5.0)
 #: Scene key holding the camera's pose (4, 4), when the sensor knows it.
@@ -358,12 +360,19 @@ def _surface_goes_on(
     on seen top (the surface goes on behind what hides it) or on an open cell
     inside the hull: it may hang over a gap, as over the inner corner of an
     L-shaped desk behind a can, which the camera cannot see is empty.  Where
-    it runs to an edge instead (past the hull or the box: a can at a table's
-    back edge), what lies on both sides of it, across the ray, decides: an
+    it runs to an edge instead (past the hull, or into the box's outermost
+    cells, which the top covers only in part: a can at a table's back edge),
+    what lies on both sides of it, across the ray, decides: an
     open cell inside the hull on either side rules the surface out, seen top
     or another edge does not.
     """
     ends = np.where(inside, top.astype(float), np.nan)
+    border = np.ones(tuple(n), bool)
+    border[1:-1, 1:-1] = False
+    ends[: n[0], : n[1]][border & ~top[: n[0], : n[1]]] = np.nan  # a box's edge cells are partial
+    gap = (ends == 0.0) & ~shade
+    near = sum(np.roll(gap, (da, db), axis=(0, 1)) for da in (-1, 0, 1) for db in (-1, 0, 1))
+    shade = shade | (gap & (near < OPEN_AREA))  # a hole or two in a shadow is no gap
     ray = xy - eye[:2]
     ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
     lands = _first_past(xy, ray, corner, cell, n, shade, ends)
