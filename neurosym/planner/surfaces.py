@@ -364,14 +364,18 @@ def _surface_goes_on(
     cells, which the top covers only in part: a can at a table's back edge),
     what lies on both sides of it, across the ray, decides: an
     open cell inside the hull on either side rules the surface out, seen top
-    or another edge does not.
+    or another edge does not.  An open patch of fewer than :data:`OPEN_AREA`
+    cells (with its neighbours) is a hole in the shadow, walked through.
     """
     ends = np.where(inside, top.astype(float), np.nan)
     border = np.ones(tuple(n), bool)
     border[1:-1, 1:-1] = False
     ends[: n[0], : n[1]][border & ~top[: n[0], : n[1]]] = np.nan  # a box's edge cells are partial
     gap = (ends == 0.0) & ~shade
-    near = sum(np.roll(gap, (da, db), axis=(0, 1)) for da in (-1, 0, 1) for db in (-1, 0, 1))
+    padded = np.pad(gap, 1)
+    g = gap.shape
+    near = sum(padded[1 + da : 1 + da + g[0], 1 + db : 1 + db + g[1]]
+               for da in (-1, 0, 1) for db in (-1, 0, 1))  # fmt: skip
     shade = shade | (gap & (near < OPEN_AREA))  # a hole or two in a shadow is no gap
     ray = xy - eye[:2]
     ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
