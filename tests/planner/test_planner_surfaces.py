@@ -27,6 +27,13 @@ def l_desk() -> Scene:
     })  # fmt: skip
 
 
+def seen_past(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """(N,) the camera at ``eye`` sees each point past the box ``lo``-``hi`` (a crate)."""
+    t = np.linspace(0.0, 0.99, 200)[None, :, None]
+    ray = eye + t * (pts[:, None, :] - eye)
+    return ~np.all((ray > lo) & (ray < hi), axis=2).any(axis=1)
+
+
 def judge(s: Scene, x: float, y: float, z: float = TOP) -> str:
     geometry = SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
     b = s.boxes()
@@ -47,9 +54,7 @@ def test_a_shadow_over_an_l_shaped_tops_missing_corner_is_no_surface():
     crate_lo, crate_hi = np.array([0.05, 0.45, TOP]), np.array([0.15, 0.5, TOP + 0.25])
 
     def seen(pts: np.ndarray) -> np.ndarray:
-        t = np.linspace(0.0, 0.99, 200)[None, :, None]
-        ray = eye + t * (pts[:, None, :] - eye)
-        return ~np.all((ray > crate_lo) & (ray < crate_hi), axis=2).any(axis=1)
+        return seen_past(eye, crate_lo, crate_hi, pts)
 
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: (x < 0.0) | (y < 0.6))
     desk = np.concatenate([top[seen(top)], legs(-0.4, 0.4, 0.3, 0.9)])
@@ -197,10 +202,7 @@ def test_a_low_cameras_shadow_past_a_turned_edge_is_no_surface():
     turn = turned_table()[1]
 
     def seen(pts: np.ndarray) -> np.ndarray:
-        t = np.linspace(0.0, 0.99, 200)[None, :, None]
-        ray = eye + t * (pts[:, None, :] - eye)
-        inside = np.all((ray > crate_lo) & (ray < crate_hi), axis=2)
-        return ~inside.any(axis=1)
+        return seen_past(eye, crate_lo, crate_hi, pts)
 
     local = grid(-0.3, 0.3, -0.2, 0.2, TOP)
     top = np.column_stack([local[:, :2] @ turn.T + (0.0, 0.6), local[:, 2]])
