@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -27,11 +29,23 @@ def l_desk() -> Scene:
     })  # fmt: skip
 
 
-def seen_past(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """(N,) the camera at ``eye`` sees each point past the box ``lo``-``hi`` (a crate)."""
-    t = np.linspace(0.0, 0.99, 200)[None, :, None]
-    ray = eye + t * (pts[:, None, :] - eye)
-    return ~np.all((ray > lo) & (ray < hi), axis=2).any(axis=1)
+def behind_a_crate(
+    name: str, top: np.ndarray, rest: np.ndarray, eye: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> tuple[Scene, Callable[[np.ndarray], np.ndarray]]:
+    """A top with a crate (box ``lo``-``hi``) on it and a box, seen from ``eye``: the top's
+    points in the crate's shadow are left out; also the test of being seen past the crate."""
+
+    def seen(pts: np.ndarray) -> np.ndarray:
+        t = np.linspace(0.0, 0.99, 200)[None, :, None]
+        ray = eye + t * (pts[:, None, :] - eye)
+        return ~np.all((ray > lo) & (ray < hi), axis=2).any(axis=1)
+
+    parts = {
+        name: ("environment", "support", np.concatenate([top[seen(top)], rest])),
+        "crate": ("object", "box", cube(lo, hi)),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }
+    return scene(parts, eye=tuple(eye)), seen
 
 
 def judge(s: Scene, x: float, y: float, z: float = TOP) -> str:
@@ -52,18 +66,8 @@ def test_a_shadow_over_an_l_shaped_tops_missing_corner_is_no_surface():
     # behind it and runs on over the missing corner, which is inside the top's hull.
     eye = np.array([0.0, -0.6, 1.2])
     crate_lo, crate_hi = np.array([0.05, 0.45, TOP]), np.array([0.15, 0.5, TOP + 0.25])
-
-    def seen(pts: np.ndarray) -> np.ndarray:
-        return seen_past(eye, crate_lo, crate_hi, pts)
-
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: (x < 0.0) | (y < 0.6))
-    desk = np.concatenate([top[seen(top)], legs(-0.4, 0.4, 0.3, 0.9)])
-    parts = {
-        "desk": ("environment", "support", desk),
-        "crate": ("object", "box", cube(crate_lo, crate_hi)),
-        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
-    }  # fmt: skip
-    s = scene(parts, eye=tuple(eye))
+    s, seen = behind_a_crate("desk", top, legs(-0.4, 0.4, 0.3, 0.9), eye, crate_lo, crate_hi)
     gap, arm = (0.1, 0.72), (0.1, 0.555)
     assert not seen(np.array([[*gap, TOP], [*arm, TOP]])).any()  # both in the shadow
     assert within_hull(np.array([gap]), top[:, :2]).all()  # the hull does not rule it out
@@ -200,19 +204,9 @@ def test_a_low_cameras_shadow_past_a_turned_edge_is_no_surface():
     eye = np.array([0.0, -0.6, 0.55])
     crate_lo, crate_hi = np.array([-0.175, 0.62, TOP]), np.array([0.025, 0.67, TOP + 0.25])
     turn = turned_table()[1]
-
-    def seen(pts: np.ndarray) -> np.ndarray:
-        return seen_past(eye, crate_lo, crate_hi, pts)
-
     local = grid(-0.3, 0.3, -0.2, 0.2, TOP)
     top = np.column_stack([local[:, :2] @ turn.T + (0.0, 0.6), local[:, 2]])
-    table = np.concatenate([top[seen(top)], legs(-0.2, 0.2, 0.45, 0.75)])
-    parts = {
-        "table": ("environment", "support", table),
-        "crate": ("object", "box", cube(crate_lo, crate_hi)),
-        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
-    }  # fmt: skip
-    s = scene(parts, eye=tuple(eye))
+    s, seen = behind_a_crate("table", top, legs(-0.2, 0.2, 0.45, 0.75), eye, crate_lo, crate_hi)
     past, behind = turn @ (0.0, 0.3) + (0.0, 0.6), turn @ (0.0, 0.17) + (0.0, 0.6)
     b = s.boxes()
     assert np.all(b.lo[0, :2] < past) and np.all(past < b.hi[0, :2])  # in the table's box
