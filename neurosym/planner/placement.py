@@ -133,19 +133,60 @@ def collides_batch(
     inside their box.  None: every segment is a wall.
     """
     rows = np.arange(len(o))
-    lo_o, hi_o = lo[rows, o][:, None], hi[rows, o][:, None]
+    hits = _hits(lo[rows, o][:, None], hi[rows, o][:, None], lo, hi, walls, clearance)
+    return np.any(hits & others_mask(lo, o), axis=1)
+
+
+def _hits(
+    lo_o: np.ndarray,
+    hi_o: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    walls: np.ndarray | None,
+    clearance: float,
+) -> np.ndarray:
+    """The moving box ``lo_o``/``hi_o`` collides with the boxes ``lo``/``hi`` (broadcast over
+    their leading axes; ``walls`` along the last one, None: all walls)."""
     overlap = np.minimum(hi_o, hi) - np.maximum(lo_o, lo)
     # An object in a container overlaps the container's whole box; only its walls
     # and floor would collide, so a box within a host's box, clear of its walls, is allowed.
     inset = np.array([WALL_INSET, WALL_INSET, -COLLISION_SLACK])
     within = np.all(lo_o >= lo + inset, -1) & np.all(hi_o[..., :2] <= hi[..., :2] - WALL_INSET, -1)
     if walls is not None:
-        within &= walls[None]
+        within &= walls
     # A part's box, seen from one side, falls short of the part as an object's does: keep
     # the same gap sideways from both (a part that carries or encloses the box is exempt:
     # they do not overlap in height, or the box lies within).
-    hit = np.all(overlap[..., :2] > -clearance, -1) & (overlap[..., 2] > COLLISION_SLACK)
-    return np.any(hit & ~within & others_mask(lo, o), axis=1)
+    return _near(overlap, clearance) & ~within
+
+
+def _near(overlap: np.ndarray, clearance: float) -> np.ndarray:
+    """Boxes whose ``overlap`` (..., 3) comes within ``clearance`` sideways and overlaps in
+    height."""
+    return np.all(overlap[..., :2] > -clearance, -1) & (overlap[..., 2] > COLLISION_SLACK)
+
+
+def path_collides_batch(
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, path: np.ndarray, walls: np.ndarray | None
+) -> np.ndarray:
+    """(B,) ``o``'s box, moved to any of the corners ``path`` (C, B, 3), collides
+    (:func:`collides_batch`).
+
+    Only the segments near the box swept along the whole path can be hit: the
+    rest are left out before the stops are checked, which gives the same answer.
+    """
+    rows = np.arange(len(o))
+    size = hi[rows, o] - lo[rows, o]
+    sweep_lo, sweep_hi = path.min(axis=0), path.max(axis=0) + size
+    near = _near(np.minimum(sweep_hi[:, None], hi) - np.maximum(sweep_lo[:, None], lo),
+                 OBJECT_CLEARANCE)  # fmt: skip
+    r, j = np.nonzero(near & others_mask(lo, o))
+    stops_lo = path[:, r]
+    hits = _hits(stops_lo, stops_lo + size[r], lo[r, j], hi[r, j],
+                 None if walls is None else walls[j], OBJECT_CLEARANCE)  # fmt: skip
+    blocked = np.zeros(len(o), bool)
+    blocked[r[hits.any(axis=0)]] = True
+    return blocked
 
 
 def _moved(
@@ -369,17 +410,16 @@ def push_batch(
     start_lo = lo[rows, o]
     behind = start_lo - u * PUSHER_ROOM
     no_room = collides_batch(*_moved(lo, hi, o, behind), o, hosts.walls, 0.0)
-    blocked = np.zeros(len(o), bool)
     checks = max(1, int(np.ceil(length.max() / PUSH_STEP))) if len(o) else 1
     size = hi[rows, o] - start_lo
-    touched = None if free is None else free.points_in(start_lo, start_lo + size)
+    path = start_lo[None] + np.linspace(1.0 / checks, 1.0, checks)[:, None, None] * d[None]
+    blocked = path_collides_batch(lo, hi, o, path, hosts.walls)
     if free is not None:
+        touched = free.points_in(start_lo, start_lo + size)
         no_room |= free.points_in(behind, behind + size) >= touched + MIN_POINTS
-    for t in np.linspace(1.0 / checks, 1.0, checks):
-        blocked |= collides_batch(*_moved(lo, hi, o, start_lo + t * d), o, hosts.walls)
-        if free is not None:
-            met = free.points_in(start_lo + t * d, start_lo + t * d + size)
-            blocked |= met >= touched + MIN_POINTS
+        stops = path.reshape(-1, 3)
+        met = free.points_in(stops, stops + np.tile(size, (checks, 1))).reshape(checks, -1)
+        blocked |= np.any(met >= touched + MIN_POINTS, axis=0)
     end_lo, end_hi = _moved(lo, hi, o, start_lo + d)
     x, y = ((end_lo[rows, o] + end_hi[rows, o]) / 2.0)[:, :2].T
     bottom, carrier = settle_batch(

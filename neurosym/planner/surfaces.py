@@ -234,8 +234,9 @@ def _hull_cells(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float) ->
     n = _cells_along(lo, hi, cell)
     ij = np.argwhere(np.ones(n, bool))
     inside = np.ones(len(ij), bool)
+    hull = convex_hull(pts[:, :2])
     for corner in ((0, 0), (1, 0), (0, 1), (1, 1)):
-        inside &= within_hull(lo[:2] + (ij + corner) * cell, pts[:, :2])
+        inside &= within_hull(lo[:2] + (ij + corner) * cell, hull)
     grid = np.zeros((GRID_MAX, GRID_MAX), bool)
     grid[tuple(ij[inside].T)] = True
     return grid
@@ -324,14 +325,15 @@ def _height_map(
         hidden = view.hides(spots, on)
         if enclosed.any():  # other furniture's depth image only where it could count
             hidden[enclosed] |= view.hides(spots[enclosed], beside)
+    hull = convex_hull(pts[:, :2]) if hidden.any() else pts[:0, :2]
     if hidden.any():
-        hidden[hidden] = within_hull(centres[hidden], pts[:, :2])
+        hidden[hidden] = within_hull(centres[hidden], hull)
     if view is not None and hidden.any():
         shade = np.zeros_like(top)
         shade[tuple(np.argwhere(empty)[hidden].T)] = True
         cells = np.argwhere(grid)
         inside = np.zeros_like(top)
-        inside[tuple(cells.T)] = within_hull(lo[i, :2] + (cells + 0.5) * cell, pts[:, :2])
+        inside[tuple(cells.T)] = within_hull(lo[i, :2] + (cells + 0.5) * cell, hull)
         hidden[hidden] = _surface_goes_on(
             centres[hidden], view.eye, lo[i], cell, n, top, shade, inside
         )
@@ -412,20 +414,20 @@ def _first_past(
     return result
 
 
-def within_hull(xy: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """(N,) ``xy`` lies inside the convex hull of ``points`` (M, 2), edges included.
+def within_hull(xy: np.ndarray, hull: np.ndarray) -> np.ndarray:
+    """(N,) ``xy`` lies inside ``hull`` (:func:`convex_hull` of a segment's points), edges
+    included; nowhere when the hull has no area.
 
     A hidden cell continues the surface only within the hull of what was seen
     of the segment: the long shadow that a low camera sees behind an object
     reaches past the far edge of a turned desk, where nothing would carry it.
     """
-    hull = _convex_hull(points)
     if len(xy) == 0 or len(hull) < 3:
         return np.zeros(len(xy), bool)
     return _inside_by(xy, hull) >= -1e-9
 
 
-def _convex_hull(points: np.ndarray) -> np.ndarray:
+def convex_hull(points: np.ndarray) -> np.ndarray:
     """(H, 2) the convex hull of ``points`` counter-clockwise (Andrew's monotone chain).
 
     Points strictly inside the polygon of the extreme points along
@@ -487,6 +489,13 @@ def _cell_of(rel: np.ndarray, cell: float, n: np.ndarray) -> np.ndarray:
     return np.clip(np.floor(rel / cell).astype(int), 0, n - 1)
 
 
+#: (G, G, 1, 2) every cell's low corner on a grid of unit cells; (8, 2) a unit cell's corners
+#: and side midpoints, along :data:`DIRECTIONS`.
+_CORNERS = np.stack(np.meshgrid(np.arange(GRID_MAX), np.arange(GRID_MAX), indexing="ij"), -1)
+_CORNERS = _CORNERS[:, :, None, :]
+_SQUARE = DIRECTIONS * 0.5 + 0.5
+
+
 def _extremes(
     pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray
 ) -> np.ndarray:
@@ -495,24 +504,25 @@ def _extremes(
     A top cell without such points (hidden, or a sampling gap) stands for its
     whole square: its corners and side midpoints.  Relative to the box corner.
     """
-    grid = np.arange(GRID_MAX)
-    square = (DIRECTIONS * 0.5 + 0.5) * cell  # corners and side midpoints of a unit cell
-    out = (np.stack(np.meshgrid(grid, grid, indexing="ij"), axis=-1) * cell)[:, :, None, :]
-    out = np.broadcast_to(out + square[None, None], (GRID_MAX, GRID_MAX, len(DIRECTIONS), 2))
-    out = out.copy()
+    out = _CORNERS * cell + _SQUARE * cell
     rel = pts[pts[:, 2] >= hi[2] - TOP_TOLERANCE, :2] - lo[:2]
     ij = _cell_of(rel, cell, _cells_along(lo, hi, cell))
     keep = top[ij[:, 0], ij[:, 1]]
     rel, ij = rel[keep], ij[keep]
     if not len(rel):
         return out
+    # By cell (stable), then per cell and direction the last point that reaches farthest.
+    order = np.argsort(ij[:, 0] * GRID_MAX + ij[:, 1], kind="stable")
+    rel, ij = rel[order], ij[order]
     flat = ij[:, 0] * GRID_MAX + ij[:, 1]
-    for k, d in enumerate(DIRECTIONS):
-        # By cell, then along d: each cell's last point is its extreme.
-        order = np.lexsort((rel @ d, flat))
-        last = np.r_[flat[order][1:] != flat[order][:-1], True]
-        pick = order[last]
-        out[ij[pick, 0], ij[pick, 1], k] = rel[pick]
+    starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
+    reach = rel @ DIRECTIONS.T  # (N, D)
+    best = np.maximum.reduceat(reach, starts, axis=0)
+    cell_of = np.cumsum(np.r_[False, flat[1:] != flat[:-1]])
+    at_best = reach == best[cell_of]
+    pick = np.maximum.reduceat(np.where(at_best, np.arange(len(rel))[:, None], -1), starts, axis=0)
+    cells = ij[starts]
+    out[cells[:, 0, None], cells[:, 1, None], np.arange(len(DIRECTIONS))[None]] = rel[pick]
     return out
 
 

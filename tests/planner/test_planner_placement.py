@@ -29,6 +29,8 @@ from neurosym.planner.placement import (
     PUSHER_ROOM,
     WALL_INSET,
     Hosts,
+    collides_batch,
+    path_collides_batch,
 )
 from neurosym.relations import CONTAINER_FLOOR
 from neurosym.relations import SUPPORT_SNAP as SNAP
@@ -492,3 +494,27 @@ def test_a_uniform_release_at_the_table_over_a_tray_lands_on_the_tray():
     params = np.array([[float(b.lo[tray, 0]) + 0.01, 0.6, TABLE_TOP - 0.01]])
     support = place_skill.land(b.lo[None], b.hi[None], np.array([red]), params, geometry)
     assert support.tolist() == [tray] and params[0, 2] == pytest.approx(b.hi[tray, 2])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.integers(1, 12),
+    st.sampled_from([None, np.array([True, True, False, False, False])]),
+)
+def test_a_path_is_blocked_exactly_where_one_of_its_stops_collides(seed, checks, walls):
+    rng = np.random.default_rng(seed)
+    b, s = 6, 5
+    lo = rng.uniform(-0.3, 0.3, (b, s, 3))
+    hi = lo + rng.uniform(0.02, 0.3, (b, s, 3))
+    lo[0, 3] = hi[0, 3] = np.nan  # a segment without a box
+    o = rng.integers(2, s, b)
+    o[0] = 2
+    rows = np.arange(b)
+    path = lo[rows, o][None] + rng.uniform(-0.2, 0.2, (checks, b, 3))
+    each = []
+    for stop in path:  # every stop on its own, as boxes with the object moved there
+        at_lo, at_hi = lo.copy(), hi.copy()
+        at_lo[rows, o], at_hi[rows, o] = stop, stop + hi[rows, o] - lo[rows, o]
+        each.append(collides_batch(at_lo, at_hi, o, walls))
+    np.testing.assert_array_equal(path_collides_batch(lo, hi, o, path, walls), np.any(each, 0))

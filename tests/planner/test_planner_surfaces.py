@@ -13,7 +13,7 @@ from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.lang.domain import default_domain
 from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
-from neurosym.planner.surfaces import Surfaces, camera_eye, within_hull
+from neurosym.planner.surfaces import Surfaces, camera_eye, convex_hull, within_hull
 from neurosym.scene import Scene
 
 BOX_LO, BOX_HI = (-0.02, 0.38, TOP), (0.02, 0.42, TOP + 0.04)
@@ -70,7 +70,7 @@ def test_a_shadow_over_an_l_shaped_tops_missing_corner_is_no_surface():
     s, seen = behind_a_crate("desk", top, legs(-0.4, 0.4, 0.3, 0.9), eye, crate_lo, crate_hi)
     gap, arm = (0.1, 0.72), (0.1, 0.555)
     assert not seen(np.array([[*gap, TOP], [*arm, TOP]])).any()  # both in the shadow
-    assert within_hull(np.array([gap]), top[:, :2]).all()  # the hull does not rule it out
+    assert within_hull(np.array([gap]), convex_hull(top[:, :2])).all()  # not ruled out by the hull
     assert judge(s, *gap) == "no_surface"
     assert judge(s, *arm) == ""  # the shadow on the arm ends on seen top: it carries
 
@@ -218,12 +218,13 @@ def test_a_low_cameras_shadow_past_a_turned_edge_is_no_surface():
 @given(st.lists(st.tuples(st.integers(-100, 100), st.integers(-100, 100)), min_size=1, max_size=40))
 def test_the_hull_holds_its_points_and_nothing_outside(xy):
     pts = np.array(xy, float) / 100.0
+    hull = convex_hull(pts)
     if np.linalg.matrix_rank(pts - pts[0]) == 2:  # a flat set has no inside
-        assert within_hull(pts, pts).all()
-        assert within_hull(pts.mean(axis=0, keepdims=True), pts).all()
+        assert within_hull(pts, hull).all()
+        assert within_hull(pts.mean(axis=0, keepdims=True), hull).all()
     else:
-        assert not within_hull(pts, pts).any()
-    assert not within_hull(pts.max(axis=0, keepdims=True) + 0.01, pts).any()
+        assert not within_hull(pts, hull).any()
+    assert not within_hull(pts.max(axis=0, keepdims=True) + 0.01, hull).any()
 
 
 def test_a_top_seen_edge_on_is_its_box():
