@@ -62,7 +62,7 @@ OPEN_ROOM = 0.3
 #: Legs and posts (metres, square section).
 LEG = 0.04
 #: Share of tables whose top has a basin sunk into it.
-WELL_SHARE = 0.3
+BASIN_SHARE = 0.3
 
 Box = tuple[tuple[float, float, float], tuple[float, float, float]]
 
@@ -246,7 +246,7 @@ def table(rng: np.random.Generator) -> tuple[PartSpec, ...]:
     legs = [_leg(c, (0.0, 0.0), height - thick) for c in corners]
     items: list[PartSpec] = []
     placed: list[tuple[float, float, float, float]] = []
-    if rng.random() < WELL_SHARE:
+    if rng.random() < BASIN_SHARE:
         # A basin sunk into the top, its rim flush with it (a counter's sink): the top is
         # the boards round the hole, and what stands on it keeps clear of the hole.
         rects, hole = _top_rects(rng, "basin", width, depth)
@@ -369,7 +369,8 @@ def _board_surfaces(rects: list, height: float) -> tuple[Surface, ...]:
 def _sunk_basin(
     rng: np.random.Generator, name: str, hole: tuple, height: float, underside: float
 ) -> PartSpec:
-    """A basin filling ``hole`` in a top at ``height``, its rim flush, its floor above the floor."""
+    """A basin filling ``hole`` in a top at ``height``, its rim flush with the top, and deep
+    enough to hold an object but 5 cm clear of the ground below ``underside``."""
     depth = float(rng.uniform(0.08, min(0.16, underside - 0.05)))
     hx0, hy0, hx1, hy1 = hole
     return open_box(
