@@ -325,8 +325,8 @@ def _height_map(
         hidden = view.hides(spots, on)
         if enclosed.any():  # other furniture's depth image only where it could count
             hidden[enclosed] |= view.hides(spots[enclosed], beside)
-    hull = convex_hull(pts[:, :2]) if hidden.any() else pts[:0, :2]
     if hidden.any():
+        hull = convex_hull(pts[:, :2])
         hidden[hidden] = within_hull(centres[hidden], hull)
     if view is not None and hidden.any():
         shade = np.zeros_like(top)
@@ -512,14 +512,14 @@ def _extremes(
     if not len(rel):
         return out
     # By cell (stable), then per cell and direction the last point that reaches farthest.
-    order = np.argsort(ij[:, 0] * GRID_MAX + ij[:, 1], kind="stable")
-    rel, ij = rel[order], ij[order]
     flat = ij[:, 0] * GRID_MAX + ij[:, 1]
-    starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
+    order = np.argsort(flat, kind="stable")
+    rel, ij, flat = rel[order], ij[order], flat[order]
+    first = np.r_[True, flat[1:] != flat[:-1]]
+    starts = np.flatnonzero(first)
     reach = rel @ DIRECTIONS.T  # (N, D)
     best = np.maximum.reduceat(reach, starts, axis=0)
-    cell_of = np.cumsum(np.r_[False, flat[1:] != flat[:-1]])
-    at_best = reach == best[cell_of]
+    at_best = reach == best[np.cumsum(first) - 1]
     pick = np.maximum.reduceat(np.where(at_best, np.arange(len(rel))[:, None], -1), starts, axis=0)
     cells = ij[starts]
     out[cells[:, 0, None], cells[:, 1, None], np.arange(len(DIRECTIONS))[None]] = rel[pick]
