@@ -101,8 +101,9 @@ STEP_TRIES = 24
 #: Wall-clock bound on making one task (seconds); beyond it the set cannot be made.
 TASK_TIME_LIMIT = 300.0
 TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
-#: A task id names its folder and its result file, so it is one plain path part.
-TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*\Z")
+#: A task id names its folder and its result file, so it is one plain path part, short
+#: enough for any file system's names (255 bytes) with its result file's suffix.
+TASK_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]{0,127}\Z")
 
 
 #: Observes a world: the scene and labels of :func:`neurosym.sim.scenes.observe`.
@@ -781,11 +782,12 @@ def load_tasks(folder: str | os.PathLike) -> TaskSet:
             raise NeurosymError(f"{index}: every task entry needs an 'id'.")
         if not TASK_ID.match(entry["id"]):
             raise NeurosymError(
-                f"{index}: task id {entry['id']!r} is not a folder name of the set; ids match "
-                "[A-Za-z0-9_][A-Za-z0-9_-]* (no '/', '..' or other path parts)."
+                f"{index}: task id {entry['id'][:80]!r} is not a folder name of the set; ids "
+                "match [A-Za-z0-9_][A-Za-z0-9_-]*, at most 128 characters (no '/', '..' or "
+                "other path parts)."
             )
         task_folder = root / entry["id"]
-        missing = [f for f in TASK_FILES if not (task_folder / f).is_file()]
+        missing = [f for f in TASK_FILES if not os.path.isfile(task_folder / f)]
         if missing:
             raise NeurosymError(f"{task_folder}: missing {', '.join(missing)}.")
         task = _task_from_meta(task_folder, _read_json(task_folder / "meta.json"))

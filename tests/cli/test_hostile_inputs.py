@@ -342,7 +342,9 @@ def test_9_nan_or_inf_weights_are_refused_at_load(tmp_path, capsys, bad):
 # -- 10: task ids ------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("task_id", ["../../evil", "/tmp/evil", "a/b", "..", ""])
+@pytest.mark.parametrize(
+    "task_id", ["../../evil", "/tmp/evil", "a/b", "..", "", "task_" + "7" * 300]  # 300: too long
+)
 def test_10_task_ids_never_leave_their_folder(tmp_path, capsys, task_id):
     tasks = tmp_path / "sets" / "tasks"
     tasks.mkdir(parents=True)
