@@ -258,8 +258,7 @@ def _behind_an_edge(
     edge[tuple(_cell_of(rim[:, :2] - lo[:2], cell, n).T)] = True
     ij = np.argwhere(np.ones(n, bool) & ~edge[: n[0], : n[1]])
     xy = lo[:2] + (ij + 0.5) * cell
-    ray = eye[:2] - xy
-    ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
+    ray = _unit(eye[:2] - xy)
     ones = np.ones((GRID_MAX, GRID_MAX))
     behind = edge.copy()
     behind[tuple(ij.T)] = _first_past(xy, ray, lo, cell, n, ~edge, ones) == 1.0
@@ -379,14 +378,18 @@ def _surface_goes_on(
     near = sum(padded[1 + da : 1 + da + g[0], 1 + db : 1 + db + g[1]]
                for da in (-1, 0, 1) for db in (-1, 0, 1))  # fmt: skip
     shade = shade | (gap & (near < OPEN_AREA))  # a hole or two in a shadow is no gap
-    ray = xy - eye[:2]
-    ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
+    ray = _unit(xy - eye[:2])
     lands = _first_past(xy, ray, corner, cell, n, shade, ends)
     edge = np.isnan(lands)
     across = np.column_stack([-ray[edge, 1], ray[edge, 0]])
     sides = [_first_past(xy[edge], d, corner, cell, n, shade, ends) for d in (across, -across)]
     lands[edge] = (sides[0] != 0.0) & (sides[1] != 0.0)
     return lands == 1.0
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """(M, 2) the rows of ``v`` scaled to length one (zero rows stay zero)."""
+    return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
 
 
 def _first_past(
@@ -491,8 +494,9 @@ def _cell_of(rel: np.ndarray, cell: float, n: np.ndarray) -> np.ndarray:
 
 #: (G, G, 1, 2) every cell's low corner on a grid of unit cells; (8, 2) a unit cell's corners
 #: and side midpoints, along :data:`DIRECTIONS`.
-_CORNERS = np.stack(np.meshgrid(np.arange(GRID_MAX), np.arange(GRID_MAX), indexing="ij"), -1)
-_CORNERS = _CORNERS[:, :, None, :]
+_CORNERS = np.stack(np.meshgrid(np.arange(GRID_MAX), np.arange(GRID_MAX), indexing="ij"), -1)[
+    :, :, None, :
+]
 _SQUARE = DIRECTIONS * 0.5 + 0.5
 
 
