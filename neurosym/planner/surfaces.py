@@ -50,11 +50,13 @@ segment's box through a plan (translation only, like every predicted box).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from neurosym.errors import SceneError
+from neurosym.relations import Boxes
 from neurosym.scene import Scene
 
 #: A cell's highest point this close (metres) below the box top makes it top surface.
@@ -91,59 +93,81 @@ CAMERA_KEY = "camera_to_world"
 class Surfaces:
     """Top-surface cells of S segments, on grids anchored at each box's low corner.
 
-    ``cell`` (S,) is each grid's cell side, ``top`` (S, G, G) marks cells of
-    the top surface (x index first), ``count`` (S, G+1, G+1) is the summed-area
-    table of ``top`` so that any footprint's support is four lookups,
-    ``extremes`` (S, G, G, 8, 2) are each top cell's surface points farthest
-    along :data:`DIRECTIONS` (relative to the box corner), and ``mapped`` (S,)
-    is false for segments without points, which fall back to their box.
+    ``cell`` (S,) is each grid's cell side and ``mapped`` (S,) is false for
+    segments without points (or too few near their top), which fall back to
+    their box.  ``top`` (S, G, G) marks cells of the top surface (x index
+    first), ``count`` (S, G+1, G+1) is the summed-area table of ``top`` so
+    that any footprint's support is four lookups, and ``extremes`` (S, G, G,
+    8, 2) are each top cell's surface points farthest along
+    :data:`DIRECTIONS` (relative to the box corner).  Those three are filled
+    per segment on first use (``made`` (S,) says which are), since a plan
+    places things on a few of a scene's segments: read a map through
+    :meth:`surface`, :meth:`support` or :meth:`cells`.
     """
 
     cell: np.ndarray
+    mapped: np.ndarray
     top: np.ndarray
     count: np.ndarray
     extremes: np.ndarray
-    mapped: np.ndarray
+    made: np.ndarray
+    source: _Source = field(repr=False, compare=False)
 
     @classmethod
     def of(cls, scene: Scene, movable: np.ndarray | None = None) -> Surfaces:
-        """The maps of every segment; ``movable`` (S,) says which segments are objects
-        (None: the scene's kinds, else none)."""
+        """The maps of every segment, each made on first use; ``movable`` (S,) says which
+        segments are objects (None: the scene's kinds, else none)."""
         if movable is None:
             movable = scene.movable()
         if movable is None:
             movable = np.zeros(scene.num_segments, bool)
-        boxes = scene.boxes()
+        source = _Source(scene, scene.boxes(), np.asarray(movable, bool), camera_eye(scene))
         s = scene.num_segments
-        eye = camera_eye(scene)
-        view = None if eye is None else View.of(scene, eye)
         cell = np.full(s, CELL_MAX)
-        top = np.zeros((s, GRID_MAX, GRID_MAX), bool)
-        extremes = np.zeros((s, GRID_MAX, GRID_MAX, len(DIRECTIONS), 2))
         mapped = np.zeros(s, bool)
         for i in range(s):
             pts = scene.segment_points(i)
             if not len(pts):
                 continue
-            side = _cell_side(pts, boxes.lo[i], boxes.hi[i])
-            if eye is not None and _edge_on(eye, boxes.lo[i], boxes.hi[i]):
-                extent = float(np.max(boxes.hi[i, :2] - boxes.lo[i, :2]))
-                side = side or max(CELL_MAX, extent / GRID_MAX + 1e-9)
+            lo, hi = source.boxes.lo[i], source.boxes.hi[i]
+            side = _cell_side(pts, lo, hi)
+            if source.edge_on(i):
+                side = side or max(CELL_MAX, float(np.max(hi[:2] - lo[:2])) / GRID_MAX + 1e-9)
+            if side is not None:
                 mapped[i], cell[i] = True, side
-                top[i] = _hull_cells(pts, boxes.lo[i], boxes.hi[i], side)
-                top[i] &= _behind_an_edge(pts, boxes.lo[i], boxes.hi[i], side, eye)
-                extremes[i] = _extremes(pts[:0], boxes.lo[i], boxes.hi[i], side, top[i])
-                continue
-            if side is None:
-                continue
-            mapped[i] = True
-            on = np.asarray(movable, bool) | (np.abs(boxes.lo[:, 2] - boxes.hi[i, 2]) < STANDS_ON)
-            on[i] = False
-            cell[i], top[i] = side, _height_map(pts, boxes.lo, boxes.hi, i, side, view, on)
-            extremes[i] = _extremes(pts, boxes.lo[i], boxes.hi[i], side, top[i])
-        count = np.zeros((s, GRID_MAX + 1, GRID_MAX + 1), np.int32)
-        count[:, 1:, 1:] = top.cumsum(axis=1).cumsum(axis=2)
-        return cls(cell, top, count, extremes, mapped)
+        return cls(
+            cell,
+            mapped,
+            np.zeros((s, GRID_MAX, GRID_MAX), bool),
+            np.zeros((s, GRID_MAX + 1, GRID_MAX + 1), np.int32),
+            np.zeros((s, GRID_MAX, GRID_MAX, len(DIRECTIONS), 2)),
+            ~mapped,  # an unmapped segment has no map to make
+            source,
+        )
+
+    def surface(self, segment: int) -> np.ndarray:
+        """(G, G) the segment's cells of the top surface (none where it is unmapped)."""
+        self._make(np.array([segment]))
+        return self.top[segment]
+
+    def _make(self, segments: np.ndarray) -> None:
+        """Fill the maps of those of ``segments`` (indices) not made yet."""
+        src = self.source
+        lo, hi = src.boxes.lo, src.boxes.hi
+        for i in np.unique(segments[~self.made[segments]]):
+            pts = src.scene.segment_points(i)
+            side = float(self.cell[i])
+            if src.edge_on(i):
+                self.top[i] = _hull_cells(pts, lo[i], hi[i], side)
+                self.top[i] &= _behind_an_edge(pts, lo[i], hi[i], side, src.eye)
+                pts = pts[:0]  # its points are its front edge: each cell stands for its square
+            else:
+                on = src.movable | (np.abs(lo[:, 2] - hi[i, 2]) < STANDS_ON)
+                on[i] = False
+                self.top[i] = _height_map(pts, lo, hi, i, side, src.view, on)
+            _extremes(pts, lo[i], hi[i], side, self.top[i], self.extremes[i])
+            self.count[i, 1:, 1:] = self.top[i].cumsum(axis=0).cumsum(axis=1)
+            self.made[i] = True
 
     def support(
         self,
@@ -164,6 +188,7 @@ class Surfaces:
         """
         rows = np.arange(len(carrier))
         c = np.maximum(carrier, 0)
+        self._make(c)
         cell = self.cell[c]
         origin = lo[rows, c, :2]
         centre = np.stack([x, y], axis=1)
@@ -207,8 +232,27 @@ class Surfaces:
 
     def cells(self, segment: int, lo: np.ndarray) -> np.ndarray:
         """(N, 2) world (x, y) centres of the segment's top-surface cells, its box at ``lo``."""
-        ij = np.argwhere(self.top[segment])
+        ij = np.argwhere(self.surface(segment))
         return lo[:2] + (ij + 0.5) * self.cell[segment]
+
+
+@dataclass(frozen=True)
+class _Source:
+    """What the maps are made from, kept until each segment's is made."""
+
+    scene: Scene
+    boxes: Boxes
+    movable: np.ndarray
+    eye: np.ndarray | None
+
+    @cached_property
+    def view(self) -> View | None:
+        """The depth the camera saw, made once for all maps (None: no camera pose)."""
+        return None if self.eye is None else View.of(self.scene, self.eye)
+
+    def edge_on(self, i: int) -> bool:
+        """Whether the camera sees segment ``i``'s top edge-on (:func:`_edge_on`)."""
+        return self.eye is not None and _edge_on(self.eye, self.boxes.lo[i], self.boxes.hi[i])
 
 
 def camera_eye(scene: Scene) -> np.ndarray | None:
@@ -436,7 +480,7 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     Points strictly inside the polygon of the extreme points along
     :data:`HULL_DIRECTIONS` directions are no hull vertices and are dropped
     first (Akl and Toussaint), which leaves the chain a few dozen of a
-    segment's thousands.
+    segment's thousands; the chain runs on Python floats, not array rows.
     """
     pts = np.asarray(points, np.float64)
     angles = np.linspace(0.0, 2.0 * np.pi, HULL_DIRECTIONS, endpoint=False)
@@ -448,18 +492,19 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     if len(pts) < 3:
         return pts
 
-    def turn(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    def turn(o: list[float], a: list[float], b: list[float]) -> float:
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    def chain(seq: np.ndarray) -> list[np.ndarray]:
-        out: list[np.ndarray] = []
+    def chain(seq: list[list[float]]) -> list[list[float]]:
+        out: list[list[float]] = []
         for p in seq:
             while len(out) >= 2 and turn(out[-2], out[-1], p) <= 0:
                 out.pop()
             out.append(p)
         return out
 
-    lower, upper = chain(pts), chain(pts[::-1])
+    rows = pts.tolist()
+    lower, upper = chain(rows), chain(rows[::-1])
     return np.array(lower[:-1] + upper[:-1])
 
 
@@ -492,29 +537,34 @@ def _cell_of(rel: np.ndarray, cell: float, n: np.ndarray) -> np.ndarray:
     return np.clip(np.floor(rel / cell).astype(int), 0, n - 1)
 
 
-#: (G, G, 1, 2) every cell's low corner on a grid of unit cells; (8, 2) a unit cell's corners
-#: and side midpoints, along :data:`DIRECTIONS`.
-_CORNERS = np.stack(np.meshgrid(np.arange(GRID_MAX), np.arange(GRID_MAX), indexing="ij"), -1)[
-    :, :, None, :
-]
-_SQUARE = DIRECTIONS * 0.5 + 0.5
+#: (G, G, 8, 2) every cell's corners and side midpoints along :data:`DIRECTIONS`, on a grid
+#: of unit cells.
+_SQUARES = (
+    np.stack(np.meshgrid(np.arange(GRID_MAX), np.arange(GRID_MAX), indexing="ij"), -1)[
+        :, :, None, :
+    ]
+    + DIRECTIONS * 0.5
+    + 0.5
+)
 
 
 def _extremes(
-    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray
-) -> np.ndarray:
-    """(G, G, 8, 2) each top cell's near-top points farthest along :data:`DIRECTIONS`.
+    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray, out: np.ndarray
+) -> None:
+    """Fill ``out`` (G, G, 8, 2) with each top cell's near-top points farthest along
+    :data:`DIRECTIONS`.
 
     A top cell without such points (hidden, or a sampling gap) stands for its
-    whole square: its corners and side midpoints.  Relative to the box corner.
+    whole square: its corners and side midpoints.  Relative to the box corner;
+    cells off the top are left as they are (nothing reads them).
     """
-    out = _CORNERS * cell + _SQUARE * cell
+    out[top] = _SQUARES[top] * cell
     rel = pts[pts[:, 2] >= hi[2] - TOP_TOLERANCE, :2] - lo[:2]
     ij = _cell_of(rel, cell, _cells_along(lo, hi, cell))
     keep = top[ij[:, 0], ij[:, 1]]
     rel, ij = rel[keep], ij[keep]
     if not len(rel):
-        return out
+        return
     # By cell (stable), then per cell and direction the last point that reaches farthest.
     flat = ij[:, 0] * GRID_MAX + ij[:, 1]
     order = np.argsort(flat, kind="stable")
@@ -527,7 +577,6 @@ def _extremes(
     pick = np.maximum.reduceat(np.where(at_best, np.arange(len(rel))[:, None], -1), starts, axis=0)
     cells = ij[starts]
     out[cells[:, 0, None], cells[:, 1, None], np.arange(len(DIRECTIONS))[None]] = rel[pick]
-    return out
 
 
 def _near_tall(xy: np.ndarray, z: float, lo: np.ndarray, hi: np.ndarray, i: int) -> np.ndarray:
@@ -585,10 +634,10 @@ class View:
         shape = tuple(np.maximum(src.max(axis=0), bins.max(axis=0)) - lo + 2)
         depth = np.full(shape, np.inf)
         np.minimum.at(depth, tuple((src - lo).T), dist)
-        nearest = depth.copy()
-        for da in (-1, 0, 1):
-            for de in (-1, 0, 1):
-                nearest = np.minimum(nearest, np.roll(depth, (da, de), axis=(0, 1)))
+        nearest = depth
+        for axis in (0, 1):  # the 3x3 minimum, one axis at a time
+            shifted = np.minimum(np.roll(nearest, 1, axis), np.roll(nearest, -1, axis))
+            nearest = np.minimum(nearest, shifted)
         a, e = (bins - lo).T
         return nearest[a, e] < distance - OCCLUSION_SLACK
 

@@ -61,6 +61,21 @@ def test_an_l_shaped_top_carries_only_where_it_is():
     assert judge(s, 0.2, 0.75) == "no_surface"  # over the missing corner: its box has a top
 
 
+def test_a_map_is_made_on_first_use_and_as_when_all_are_made():
+    s = l_desk()
+    lazy, eager = Surfaces.of(s), Surfaces.of(s)
+    assert lazy.mapped.all() and not lazy.made.any()
+    for i in (1, 0):
+        eager.surface(i)
+    b = s.boxes()
+    rows = np.zeros(1, int)  # a footprint on the desk asks for the desk's map, not the box's
+    ok = lazy.support(b.lo[None], rows, np.array([-0.2]), np.array([0.75]), np.full((1, 2), 0.02))
+    assert ok.all() and lazy.made.tolist() == [True, False]
+    assert lazy.surface(0).sum() > 0
+    for name in ("top", "count", "extremes"):
+        np.testing.assert_array_equal(getattr(lazy, name)[0], getattr(eager, name)[0])
+
+
 def test_a_shadow_over_an_l_shaped_tops_missing_corner_is_no_surface():
     # A tall crate on the front arm, near the inner corner: its shadow covers the front arm
     # behind it and runs on over the missing corner, which is inside the top's hull.
@@ -116,7 +131,7 @@ def test_a_centre_just_past_a_turned_edge_is_no_surface():
     surfaces = Surfaces.of(s)
     b = s.boxes()
     cell = np.floor((past - b.lo[0, :2]) / surfaces.cell[0]).astype(int)
-    assert surfaces.top[0, cell[0], cell[1]]
+    assert surfaces.surface(0)[cell[0], cell[1]]
     assert judge(s, *past) == "no_surface"
     assert judge(s, *(turn @ (0.1, 0.18) + (0.0, 0.6))) == ""  # 2 cm inside the edge
 
