@@ -183,7 +183,7 @@ class Surfaces:
         (negative: the floor, which is everywhere).  The cell under the centre
         must be top surface, :data:`SUPPORT_FRACTION` of the footprint's
         cells too, and the centre :data:`SUPPORT_MARGIN` inside the surface
-        around it (:meth:`surrounds`); segments without a map rest things
+        around it (:meth:`_surrounds`); segments without a map rest things
         anywhere on their box.
         """
         rows = np.arange(len(carrier))
@@ -204,17 +204,18 @@ class Surfaces:
         held = k[c, b[:, 0], b[:, 1]] - k[c, a[:, 0], b[:, 1]] - k[c, b[:, 0], a[:, 1]]
         held = held + k[c, a[:, 0], a[:, 1]]
         ok = centre_ok & (held >= SUPPORT_FRACTION * total)
-        ok &= self.surrounds(c, ci, centre - origin)
+        ok &= self._surrounds(c, ci, centre - origin)
         return (carrier < 0) | ~self.mapped[c] | ok
 
-    def surrounds(self, c: np.ndarray, ci: np.ndarray, at: np.ndarray) -> np.ndarray:
+    def _surrounds(self, c: np.ndarray, ci: np.ndarray, at: np.ndarray) -> np.ndarray:
         """(B,) surface points of the 3x3 cells around ``at`` lie all round it.
 
         ``at`` (B, 2) is relative to segment ``c``'s box corner and lies in
-        cell ``ci``.  A point set surrounds a centre when every quadrant around
-        it holds one of its points; with each point at least
-        :data:`SUPPORT_MARGIN` away along both axes, the whole square of that
-        half-side around the centre lies inside the points' hull.
+        cell ``ci``; the maps of ``c`` are made (:meth:`support`).  A point set
+        surrounds a centre when every quadrant around it holds one of its
+        points; with each point at least :data:`SUPPORT_MARGIN` away along both
+        axes, the whole square of that half-side around the centre lies inside
+        the points' hull.
         """
         offsets = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)])
         near = ci[:, None, :] + offsets[None]  # (B, 9, 2)
