@@ -121,17 +121,19 @@ class Surfaces:
             movable = scene.movable()
         if movable is None:
             movable = np.zeros(scene.num_segments, bool)
-        source = _Source(scene, scene.boxes(), np.asarray(movable, bool), camera_eye(scene))
-        s = scene.num_segments
+        boxes, eye, s = scene.boxes(), camera_eye(scene), scene.num_segments
+        edge = np.array([eye is not None and _edge_on(eye, boxes.lo[i], boxes.hi[i])
+                         for i in range(s)], bool)  # fmt: skip
+        source = _Source(scene, boxes, np.asarray(movable, bool), eye, edge)
         cell = np.full(s, CELL_MAX)
         mapped = np.zeros(s, bool)
         for i in range(s):
             pts = scene.segment_points(i)
             if not len(pts):
                 continue
-            lo, hi = source.boxes.lo[i], source.boxes.hi[i]
+            lo, hi = boxes.lo[i], boxes.hi[i]
             side = _cell_side(pts, lo, hi)
-            if source.edge_on(i):
+            if edge[i]:
                 side = side or max(CELL_MAX, float(np.max(hi[:2] - lo[:2])) / GRID_MAX + 1e-9)
             if side is not None:
                 mapped[i], cell[i] = True, side
@@ -157,7 +159,7 @@ class Surfaces:
         for i in np.unique(segments[~self.made[segments]]):
             pts = src.scene.segment_points(i)
             side = float(self.cell[i])
-            if src.edge_on(i):
+            if src.edge_on[i]:
                 self.top[i] = _hull_cells(pts, lo[i], hi[i], side)
                 self.top[i] &= _behind_an_edge(pts, lo[i], hi[i], side, src.eye)
                 pts = pts[:0]  # its points are its front edge: each cell stands for its square
@@ -239,21 +241,19 @@ class Surfaces:
 
 @dataclass(frozen=True)
 class _Source:
-    """What the maps are made from, kept until each segment's is made."""
+    """What the maps are made from, kept until each segment's is made; ``edge_on`` (S,)
+    marks the tops the camera sees edge-on (:func:`_edge_on`)."""
 
     scene: Scene
     boxes: Boxes
     movable: np.ndarray
     eye: np.ndarray | None
+    edge_on: np.ndarray
 
     @cached_property
     def view(self) -> View | None:
         """The depth the camera saw, made once for all maps (None: no camera pose)."""
         return None if self.eye is None else View.of(self.scene, self.eye)
-
-    def edge_on(self, i: int) -> bool:
-        """Whether the camera sees segment ``i``'s top edge-on (:func:`_edge_on`)."""
-        return self.eye is not None and _edge_on(self.eye, self.boxes.lo[i], self.boxes.hi[i])
 
 
 def camera_eye(scene: Scene) -> np.ndarray | None:
