@@ -4,11 +4,12 @@ Builds occlusion tasks in the simulator (neurosym.bench.occlusion): a world with
 held-out objects, a 2-3 step witness in which an occluding push or place hides
 an object, and a goal naming the hidden object (on / inside a support, or left
 / right of another object). Each task then runs the closed loop (replanning
-after every step) three times in the same run: with the memory, with a memory
-that keeps lost objects where they were last seen, and without memory (a lost
-object is dropped). Success is judged on the world's full geometry.
+when the new view needs it, as by default) three times in the same run: with
+the memory, with a memory that keeps lost objects where they were last seen,
+and without memory (a lost object is dropped). Success is judged on the world's full geometry.
 
     .venv/bin/python benchmarks/memory_occlusion.py [--tasks 60] [--seed 0] [--model oracle|DIR]
+        [--replan needed|each]
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from neurosym.bench.occlusion import (
     occlusion_tasks,
     results_table,
 )
-from neurosym.closed_loop import LoopConfig
+from neurosym.closed_loop import REPLAN_MODES, LoopConfig
 from neurosym.lang.domain import default_domain
 from neurosym.planner.registry import make_successor
 from neurosym.planner.search import SearchConfig
@@ -41,6 +42,7 @@ def main() -> None:
     ap.add_argument("--model", default="oracle", help="'oracle' or a model directory")
     ap.add_argument("--max-steps", type=int, default=4, help="closed-loop steps per task")
     ap.add_argument("--plan-time", type=float, default=5.0, help="seconds per planning call")
+    ap.add_argument("--replan", choices=REPLAN_MODES, default=LoopConfig.replan)
     ap.add_argument("--verbose", action="store_true", help="print every task's outcome")
     args = ap.parse_args()
 
@@ -55,6 +57,7 @@ def main() -> None:
     base = LoopConfig(
         max_steps=args.max_steps,
         time_limit=60.0,
+        replan=args.replan,
         search=SearchConfig(time_limit=args.plan_time),
     )
 
@@ -66,7 +69,8 @@ def main() -> None:
             )
 
     results = evaluate_memory(tasks, successor, domain, memory_conditions(base), progress)
-    print(f"successor {successor.name}, replan each, at most {args.max_steps} steps per task")
+    replan = f"replan {base.replan}, at most {args.max_steps} steps per task"
+    print(f"successor {successor.name}, {replan}")
     print(results_table(results))
     print(f"total {time.perf_counter() - start:.1f} s")
 

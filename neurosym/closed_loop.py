@@ -1,9 +1,11 @@
 """Closed-loop execution: observe, plan, execute one step, remember, observe again.
 
 An open-loop plan is only as good as its first observation.  A robot
-instead executes one step, looks again and replans, and the object memory
-carries what the camera lost: an object pushed behind another is still
-in the planner's scene, at the place the successor predicts.  This module
+instead executes one step, looks again and replans where the new view needs
+it (the step failed, or the rest of the plan no longer reaches the goal from
+there), and the object memory carries what the camera lost: an object pushed
+behind another is still in the planner's scene, at the place the successor
+predicts.  This module
 runs that loop against any :class:`Executor` (the simulator in
 :mod:`neurosym.sim.executor`, a robot elsewhere); it never imports the
 simulator.  Every loop is bounded by a number of steps and a wall clock.
@@ -37,12 +39,13 @@ from neurosym.plan import Plan, PlanStep, StepOutcome, save_plan
 from neurosym.planner.avoid import Avoid
 from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import planner_class
+from neurosym.planner.replay import still_reaches
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
 from neurosym.scene import Scene, limit_points, save_scene
 from neurosym.tried_steps import TriedSteps
 
-REPLAN_MODES = ("each", "never")
+REPLAN_MODES = ("needed", "each", "never")
 #: A placement whose target lies this close (metres) to that of the placement just done,
 #: same object and support, repeats it (:func:`repeats`).
 REPEAT_DISTANCE = 0.03
@@ -82,9 +85,11 @@ class Executor(Protocol):
 class LoopConfig:
     """Budgets and policies of one closed-loop episode.
 
-    ``replan`` is ``each`` (plan again after every step, on the new view) or
-    ``never`` (plan once and run that plan's steps); ``memory`` switches the
-    object memory on, else a segment out of view is dropped from planning;
+    ``replan`` is ``needed`` (plan again on the new view when the last step
+    failed, or when the rest of the plan, replayed there, no longer reaches the
+    goal), ``each`` (plan again after every step) or ``never`` (plan once and
+    run that plan's steps); ``memory`` switches the object memory on, else a
+    segment out of view is dropped from planning;
     ``motion`` false keeps remembered segments where they were last seen
     instead of moving them by the predicted motion (an ablation).
     ``time_limit`` bounds the whole episode; each planning call gets at most
@@ -93,7 +98,7 @@ class LoopConfig:
 
     max_steps: int = 6
     time_limit: float = 300.0
-    replan: str = "each"
+    replan: str = "needed"
     memory: bool = True
     motion: bool = True
     planner: str = "best-first"
@@ -173,7 +178,8 @@ class Episode:
 
 class EpisodeLog:
     """An episode folder: per step ``step_NN/`` with the observation, the scene planned on
-    (``belief.npz``), the memory, the plan and its search tree, plus ``episode.json``.
+    (``belief.npz``), the memory, and where a plan was made the plan and its search
+    tree, plus ``episode.json``.
 
     Every file is a format another command reads: ``neurosym show`` the scenes,
     ``neurosym tree`` the trees, ``neurosym execute`` the plans.
@@ -358,20 +364,37 @@ def run_closed_loop(
         if thinned:
             say(f"  {thinned}")
         movable = movability(planning, successor)
+        lost = [n for n in named_segments(full_goal) if n not in planning.names]
+        goal = None if lost else compile_goal(
+            goal_source, planning, domain, movable=movable, path=goal_path
+        )
+        avoid = tried.avoid(planning, movable, domain)
         replanned = config.replan == "each" or not planned
+        if config.replan == "needed" and planned:
+            # The last step worked and the rest of a found plan, replayed on the new view,
+            # still reaches the goal: planning again would only reshuffle the steps.
+            replanned = not (
+                goal is not None
+                and plan_found
+                and bool(pending)
+                and bool(steps)
+                and steps[-1].outcome.ok
+                and still_reaches(
+                    successor, planning, goal, domain, pending, config.search.threshold, avoid
+                )
+            )
+            if not replanned:
+                say("  the rest of the plan still reaches the goal from the new view: kept")
         if replanned:
-            lost = [n for n in named_segments(full_goal) if n not in planning.names]
-            if lost:
+            if goal is None:
                 # Without memory, or never seen at all (a camera may miss a thin plate):
                 # there are no points to plan with, and the robot cannot tell where it is.
                 stop = "lost"
                 why = "not remembered" if memory is None else "never seen"
                 reason = f"the goal names {', '.join(lost)}, out of view and {why}"
                 break
-            goal = compile_goal(goal_source, planning, domain, movable=movable, path=goal_path)
             cap = left if config.search.time_cap is None else min(config.search.time_cap, left)
             search = replace(config.search, time_cap=cap)
-            avoid = tried.avoid(planning, movable, domain)
             if avoid:
                 say(f"  not beginning with {len(avoid.actions)} step(s) tried from here before")
             plan, tree = plan_once(

@@ -21,9 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurosym.lang.domain import Domain
-from neurosym.memory.motion import step_action
 from neurosym.plan import PlanStep
-from neurosym.planner.actions import Action
+from neurosym.planner.actions import as_action
 from neurosym.planner.avoid import Avoid
 from neurosym.scene import Scene
 
@@ -76,12 +75,3 @@ class TriedSteps:
                 if action is not None:
                     actions.append(action)
         return Avoid(tuple(dict.fromkeys(actions)))
-
-
-def as_action(step: PlanStep, scene: Scene, domain: Domain) -> Action | None:
-    """``step`` on ``scene``'s segment indices; None where it names a segment not there."""
-    if step.object not in scene.names or (
-        step.support is not None and step.support not in scene.names
-    ):
-        return None
-    return step_action(step, scene, domain).action(0)

@@ -304,15 +304,17 @@ def test_unreadable_memory_files_are_refused(tmp_path: Path) -> None:
 # -- closed loop in the simulator ------------------------------------------------
 
 
-def example_episode(memory: bool):
+def example_episode(memory: bool, replan: str = "needed", **hooks):
     from neurosym.sim.executor import SimExecutor
 
     domain = default_domain()
     scene = load_scene(EXAMPLE / "scene.npz")
     goal = (EXAMPLE / "goal.g").read_text()
-    config = LoopConfig(max_steps=4, time_limit=60.0, memory=memory)
+    config = LoopConfig(max_steps=4, time_limit=60.0, memory=memory, replan=replan)
     with SimExecutor.from_scene(scene) as executor:
-        return run_closed_loop(executor, goal, domain, make_successor("oracle", domain), config)
+        return run_closed_loop(
+            executor, goal, domain, make_successor("oracle", domain), config, **hooks
+        )
 
 
 def test_closed_loop_needs_the_memory_when_the_plan_hides_an_object() -> None:
@@ -322,6 +324,62 @@ def test_closed_loop_needs_the_memory_when_the_plan_hides_an_object() -> None:
     assert "red_box" in with_memory.steps[0].remembered
     without = example_episode(memory=False)
     assert not without.reached and "red_box" in without.reason and without.stop == "lost"
+
+
+def test_the_loop_keeps_a_plan_whose_rest_still_reaches_the_goal() -> None:
+    plans, lines = [], []
+    kept = example_episode(True, "needed", on_plan=plans.append, report=lines.append)
+    assert kept.reached and [s.replanned for s in kept.steps] == [True, False]
+    assert len(plans) == 1 and any("still reaches the goal" in line for line in lines)
+    # Replanning after every step plans again on the second view.
+    plans.clear()
+    each = example_episode(True, "each", on_plan=plans.append)
+    assert each.reached and [s.replanned for s in each.steps] == [True, True]
+    assert len(plans) == 2
+
+
+class SkipsFirst:
+    """An executor that reports its first step done without doing it."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.skipped = inner, False
+
+    def observe(self):
+        return self.inner.observe()
+
+    def execute(self, step: PlanStep) -> StepOutcome:
+        if not self.skipped:
+            self.skipped = True
+            return StepOutcome(True)
+        return self.inner.execute(step)
+
+    def goal_holds(self, goal, domain):
+        return self.inner.goal_holds(goal, domain)
+
+
+def test_the_loop_plans_again_when_the_new_view_undoes_the_rest_of_the_plan() -> None:
+    from neurosym.sim.executor import SimExecutor
+
+    domain = default_domain()
+    config = LoopConfig(max_steps=4, time_limit=60.0)
+    lines: list[str] = []
+    with SimExecutor.from_scene(load_scene(EXAMPLE / "scene.npz")) as sim:
+        episode = run_closed_loop(
+            SkipsFirst(sim),
+            (EXAMPLE / "goal.g").read_text(),
+            domain,
+            make_successor("oracle", domain),
+            config,
+            report=lines.append,
+        )
+    # The first step "worked", but the view shows nothing moved: the plan's second step
+    # alone does not reach the goal from there, so the loop plans again.
+    assert episode.steps[0].outcome.ok and episode.steps[1].replanned
+    first, second = (
+        next(i for i, t in enumerate(lines) if t.startswith(s)) for s in ("step 1:", "step 2:")
+    )
+    assert not any("still reaches the goal" in line for line in lines[first:second])
+    assert episode.reached
 
 
 def test_run_command_exit_codes_and_episode_log(tmp_path: Path, capsys) -> None:
@@ -335,7 +393,9 @@ def test_run_command_exit_codes_and_episode_log(tmp_path: Path, capsys) -> None:
     for name in ("observation.npz", "belief.npz", "memory.npz", "plan.json", "tree.json"):
         assert (log / "step_00" / name).is_file()
     assert load_memory(log / "step_01" / "memory.npz").unobserved() == ("red_box",)
-    assert main(["tree", str(log / "step_01" / "tree.json")]) == 0
+    # The first plan still reached the goal from the second view: kept, not planned again.
+    assert not record["steps"][1]["replanned"] and not (log / "step_01" / "plan.json").exists()
+    assert main(["tree", str(log / "step_00" / "tree.json")]) == 0
     picture = tmp_path / "belief.png"
     assert main(["show", str(log / "step_01" / "belief.npz"), "--out", str(picture)]) == 0
     assert picture.stat().st_size > 0

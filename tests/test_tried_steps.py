@@ -8,10 +8,11 @@ from test_memory import EXAMPLE, make_scene
 from neurosym.closed_loop import LoopConfig, run_closed_loop
 from neurosym.lang.domain import default_domain
 from neurosym.plan import PlanStep, StepOutcome
+from neurosym.planner.actions import as_action
 from neurosym.planner.avoid import AVOID_DISTANCE
 from neurosym.planner.registry import make_successor
 from neurosym.scene import load_scene
-from neurosym.tried_steps import STATE_DISTANCE, TriedSteps, as_action
+from neurosym.tried_steps import STATE_DISTANCE, TriedSteps
 
 PLACE = PlanStep("pick_place", "red_box", {"x": 0.2, "y": 0.6, "z": 0.4}, "table")
 PUSH = PlanStep("push", "red_box", {"dx": 0.1, "dy": 0.0})

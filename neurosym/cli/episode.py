@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "run",
         help="run the closed loop in the simulator: observe, plan, execute one step, repeat",
         description="Rebuild SCENE's world from its 'sim' key and work towards GOAL one step at "
-        "a time: observe, plan (again after every step with --replan each), execute a step in "
+        "a time: observe, plan (again when the new view needs it), execute a step in "
         "physics, update the object memory from the new view. Stops when the goal holds on the "
         "world's full geometry, or when the step or time budget ends. Exit status 0 when the "
         "goal holds at the end, 1 when not, 2 on bad input.",
@@ -38,7 +38,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=LoopConfig.time_limit,
         help="seconds for the whole episode at most",
     )
-    p.add_argument("--replan", choices=REPLAN_MODES, default="each")
+    p.add_argument(
+        "--replan",
+        choices=REPLAN_MODES,
+        default=LoopConfig.replan,
+        help="plan again on each new view when the last step failed or the rest of the plan "
+        "no longer reaches the goal from there (needed), after every step (each), or never",
+    )
     p.add_argument(
         "--memory",
         choices=("on", "off"),

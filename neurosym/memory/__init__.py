@@ -9,7 +9,7 @@ the simulator.
 from __future__ import annotations
 
 from neurosym.memory.files import MemoryFileError, load_memory, save_memory
-from neurosym.memory.motion import predicted_motion, step_action
+from neurosym.memory.motion import predicted_motion
 from neurosym.memory.store import ObjectMemory, Remembered, describe_step, observed_only
 
 __all__ = [
@@ -21,5 +21,4 @@ __all__ = [
     "observed_only",
     "predicted_motion",
     "save_memory",
-    "step_action",
 ]

@@ -14,29 +14,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain
 from neurosym.plan import PlanStep
-from neurosym.planner.actions import ActionBatch
+from neurosym.planner.actions import step_action
 from neurosym.planner.successor import Successor
 from neurosym.scene import Scene
-
-
-def step_action(step: PlanStep, scene: Scene, domain: Domain) -> ActionBatch:
-    """One plan step as a batch of one action over ``scene``'s segment indices."""
-    for role, name in (("object", step.object), ("support", step.support)):
-        if name is not None and name not in scene.names:
-            raise NeurosymError(
-                f"the executed step {step.skill}({step.object}) names {role} '{name}', which the "
-                f"object memory has never observed; it knows {', '.join(scene.names) or 'nothing'}."
-            )
-    if step.skill not in domain.skills:
-        raise NeurosymError(f"the executed step uses skill {step.skill!r}, unknown to the domain.")
-    names = domain.skills[step.skill].param_names
-    params = np.array([[step.params[n] for n in names]], np.float64)
-    support = -1 if step.support is None else scene.index(step.support)
-    target = np.array([scene.index(step.object)])
-    return ActionBatch(step.skill, target, np.array([support]), params)
 
 
 def predicted_motion(

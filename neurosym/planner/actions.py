@@ -2,7 +2,10 @@
 
 One expansion produces many candidate actions of possibly different skills;
 they travel as one :class:`ActionBatch` of arrays so that a successor can
-evaluate all of them in a single batched call.
+evaluate all of them in a single batched call.  A plan step (``plan.json``'s
+names) becomes an action on one scene's segment indices here, for every
+caller that replays executed or planned steps (the object memory, a closed
+loop's tried steps, a plan checked on a new view).
 """
 
 from __future__ import annotations
@@ -10,6 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from neurosym.errors import NeurosymError
+from neurosym.lang.domain import Domain
+from neurosym.plan import PlanStep
+from neurosym.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -72,3 +80,29 @@ class ActionBatch:
             np.concatenate([b.support for b in batches]),
             np.concatenate([b.params for b in batches]),
         )
+
+
+def step_action(step: PlanStep, scene: Scene, domain: Domain) -> ActionBatch:
+    """One plan step as a batch of one action over ``scene``'s segment indices."""
+    for role, name in (("object", step.object), ("support", step.support)):
+        if name is not None and name not in scene.names:
+            raise NeurosymError(
+                f"the step {step.skill}({step.object}) names {role} '{name}', which no "
+                f"observation has shown; the scene has {', '.join(scene.names) or 'nothing'}."
+            )
+    if step.skill not in domain.skills:
+        raise NeurosymError(f"the step uses skill {step.skill!r}, unknown to the domain.")
+    names = domain.skills[step.skill].param_names
+    params = np.array([[step.params[n] for n in names]], np.float64)
+    support = -1 if step.support is None else scene.index(step.support)
+    target = np.array([scene.index(step.object)])
+    return ActionBatch(step.skill, target, np.array([support]), params)
+
+
+def as_action(step: PlanStep, scene: Scene, domain: Domain) -> Action | None:
+    """``step`` on ``scene``'s segment indices; None where it names a segment not there."""
+    if step.object not in scene.names or (
+        step.support is not None and step.support not in scene.names
+    ):
+        return None
+    return step_action(step, scene, domain).action(0)

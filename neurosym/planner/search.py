@@ -36,6 +36,7 @@ from neurosym.planner.geometric_successor import GeometricSuccessor
 from neurosym.planner.geometry import Aim
 from neurosym.planner.placement import REASONS, Outcome
 from neurosym.planner.proposals import refit
+from neurosym.planner.replay import reaching
 from neurosym.planner.scoring import Scores, score_prediction
 from neurosym.planner.successor import Prediction, SuccessorStats
 from neurosym.planner.tree import Node, Rejection, SearchTree
@@ -486,32 +487,9 @@ class BestFirstSearch(Planner):
 
     def _first_unneeded(self, actions: list) -> int | None:
         """The first step the plan reaches the goal without; None where each is needed."""
-        k = len(actions)
-        plans = [actions[:i] + actions[i + 1 :] for i in range(k)]
-        pred, rows = self.tree.nodes[0].ref[0], np.zeros(k, int)
-        alive = np.ones(k, bool)
-        for depth in range(k - 1):
-            for c in np.flatnonzero(alive):
-                a = plans[c][depth]
-                allowed = self.choices.precondition_probability(
-                    Choice(a.skill, a.target, a.support),
-                    pred.relations[rows[c]][None],
-                    pred.movable[rows[c]][None],
-                )
-                alive[c] = allowed[0] >= self.config.threshold
-            children, offset = [], 0
-            for skill in sorted({plans[c][depth].skill for c in np.flatnonzero(alive)}):
-                group = [c for c in np.flatnonzero(alive) if plans[c][depth].skill == skill]
-                batch = ActionBatch.concat([ActionBatch.of(plans[c][depth]) for c in group])
-                children.append(self.successor.successors(pred, rows[group], batch))
-                rows[group] = offset + np.arange(len(group))
-                offset += len(group)
-            if not children:
-                return None
-            pred = Prediction.concat(children)
-            alive &= pred.valid[np.minimum(rows, len(pred) - 1)]
-        reached = score_prediction(self.goal, self.domain, pred, self.config.threshold).reached
-        ok = alive & reached[np.minimum(rows, len(pred) - 1)]
+        plans = [actions[:i] + actions[i + 1 :] for i in range(len(actions))]
+        root = self.tree.nodes[0].ref[0]
+        ok = reaching(self.successor, self.choices, root, plans, self.config.threshold)
         return int(np.argmax(ok)) if ok.any() else None
 
     def run(self) -> SearchResult:

@@ -112,7 +112,9 @@ def test_closed_loop_oracle_solves_one_task(tiny_tasks, tmp_path, memory):
     config = EvalConfig(model="oracle", closed_loop=True, memory=memory)
     (result,) = evaluate(one, config, tmp_path)
     assert result.success, (result.category, result.failed_literals, result.error)
-    assert result.plans == result.steps_executed + 1  # one plan per step, one that finds it done
+    # The oracle's plan still reaches the goal after its first step, so it is kept: one plan
+    # for the steps and one that finds the goal done.
+    assert result.steps_executed == 2 and result.plans == 2
 
 
 def test_every_stop_of_the_loop_has_a_category():
