@@ -338,19 +338,19 @@ def test_the_loop_keeps_a_plan_whose_rest_still_reaches_the_goal() -> None:
     assert len(plans) == 2
 
 
-class SkipsFirst:
-    """An executor that reports its first step done without doing it."""
+class FakesFirst:
+    """An executor that answers its first step with ``outcome`` without doing it."""
 
-    def __init__(self, inner) -> None:
-        self.inner, self.skipped = inner, False
+    def __init__(self, inner, outcome: StepOutcome) -> None:
+        self.inner, self.outcome = inner, outcome
 
     def observe(self):
         return self.inner.observe()
 
     def execute(self, step: PlanStep) -> StepOutcome:
-        if not self.skipped:
-            self.skipped = True
-            return StepOutcome(True)
+        if self.outcome is not None:
+            outcome, self.outcome = self.outcome, None
+            return outcome
         return self.inner.execute(step)
 
     def goal_holds(self, goal, domain):
@@ -365,7 +365,7 @@ def test_the_loop_plans_again_when_the_new_view_undoes_the_rest_of_the_plan() ->
     lines: list[str] = []
     with SimExecutor.from_scene(load_scene(EXAMPLE / "scene.npz")) as sim:
         episode = run_closed_loop(
-            SkipsFirst(sim),
+            FakesFirst(sim, StepOutcome(True)),
             (EXAMPLE / "goal.g").read_text(),
             domain,
             make_successor("oracle", domain),

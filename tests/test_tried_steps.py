@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from test_memory import EXAMPLE, make_scene
+from test_memory import EXAMPLE, FakesFirst, make_scene
 
 from neurosym.closed_loop import LoopConfig, run_closed_loop
 from neurosym.lang.domain import default_domain
@@ -61,25 +61,6 @@ def test_a_step_on_a_segment_no_longer_in_the_scene_is_left_out() -> None:
     assert not tried.avoid(before, movable(before), domain)
 
 
-class RefusesFirst:
-    """An executor whose first step fails and leaves the world as it was."""
-
-    def __init__(self, inner) -> None:
-        self.inner, self.refused = inner, False
-
-    def observe(self):
-        return self.inner.observe()
-
-    def execute(self, step: PlanStep) -> StepOutcome:
-        if not self.refused:
-            self.refused = True
-            return StepOutcome(False, "refused")
-        return self.inner.execute(step)
-
-    def goal_holds(self, goal, domain):
-        return self.inner.goal_holds(goal, domain)
-
-
 def test_the_loop_does_not_retry_a_failed_step_on_an_unchanged_view() -> None:
     from neurosym.sim.executor import SimExecutor
 
@@ -88,7 +69,7 @@ def test_the_loop_does_not_retry_a_failed_step_on_an_unchanged_view() -> None:
     config = LoopConfig(max_steps=5, time_limit=120.0)
     with SimExecutor.from_scene(load_scene(EXAMPLE / "scene.npz")) as sim:
         episode = run_closed_loop(
-            RefusesFirst(sim),
+            FakesFirst(sim, StepOutcome(False, "refused")),
             (EXAMPLE / "goal.g").read_text(),
             domain,
             make_successor("oracle", domain),
