@@ -41,7 +41,7 @@ from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import planner_class
 from neurosym.planner.replay import still_reaches
 from neurosym.planner.search import SearchConfig
-from neurosym.planner.successor import Successor
+from neurosym.planner.successor import Prediction, Successor
 from neurosym.scene import Scene, limit_points, save_scene
 from neurosym.tried_steps import TriedSteps
 
@@ -210,10 +210,13 @@ class EpisodeLog:
         write_text(self.folder / "episode.json", json.dumps(episode.as_json(), indent=2) + "\n")
 
 
-def movability(scene: Scene, successor: Successor) -> np.ndarray:
-    """(S,) movable flags: the scene's ``kind`` key, else the successor's prediction."""
+def movability(scene: Scene, successor: Successor, root: Prediction | None = None) -> np.ndarray:
+    """(S,) movable flags: the scene's ``kind`` key, else the successor's prediction
+    (``root``, its reading of ``scene``, where the caller has one)."""
     movable = scene.movable()
-    return movable if movable is not None else successor.initial(scene).movable[0] >= BELIEF
+    if movable is not None:
+        return movable
+    return (root if root is not None else successor.initial(scene)).movable[0] >= BELIEF
 
 
 def named_segments(goal: Goal) -> tuple[str, ...]:
@@ -283,14 +286,16 @@ def execute_and_remember(
     successor: Successor,
     domain: Domain,
     motion: bool = True,
+    root: Prediction | None = None,
 ) -> tuple[StepOutcome, Scene]:
     """Run one step, observe, and move what the memory lost by the step's predicted motion.
 
     ``planning`` is the scene the step was chosen on: the successor rolls the
-    step out from there (``motion`` false: remembered segments stay put).
+    step out from there (``root``, its reading of ``planning``, where the caller
+    has one; ``motion`` false: remembered segments stay put).
     """
     predict = memory is not None and motion
-    change = predicted_motion(successor, planning, [step], domain) if predict else {}
+    change = predicted_motion(successor, planning, [step], domain, root) if predict else {}
     outcome = executor.execute(step)
     after = executor.observe()
     if memory is not None:
@@ -363,7 +368,10 @@ def run_closed_loop(
         planning, thinned = limit_points(observed_only(belief))
         if thinned:
             say(f"  {thinned}")
-        movable = movability(planning, successor)
+        # One reading of the view serves movability, the kept plan's replay and the
+        # memory's predicted motion; the planner, when it runs, encodes the view itself.
+        root = successor.initial(planning)
+        movable = movability(planning, successor, root)
         lost = [n for n in named_segments(full_goal) if n not in planning.names]
         goal = None if lost else compile_goal(
             goal_source, planning, domain, movable=movable, path=goal_path
@@ -380,7 +388,8 @@ def run_closed_loop(
                 and bool(steps)
                 and steps[-1].outcome.ok
                 and still_reaches(
-                    successor, planning, goal, domain, pending, config.search.threshold, avoid
+                    successor, planning, goal, domain, pending, config.search.threshold, avoid,
+                    root=root,
                 )
             )
             if not replanned:
@@ -439,7 +448,7 @@ def run_closed_loop(
         step = pending.pop(0)
         began = time.perf_counter()
         outcome, after = execute_and_remember(
-            executor, step, planning, memory, successor, domain, config.motion
+            executor, step, planning, memory, successor, domain, config.motion, root=root
         )
         tried.add(step, outcome.ok, planning, movable)
         unobserved = after.unobserved_names

@@ -304,17 +304,16 @@ def test_unreadable_memory_files_are_refused(tmp_path: Path) -> None:
 # -- closed loop in the simulator ------------------------------------------------
 
 
-def example_episode(memory: bool, replan: str = "needed", **hooks):
+def example_episode(memory: bool, replan: str = "needed", successor=None, **hooks):
     from neurosym.sim.executor import SimExecutor
 
     domain = default_domain()
     scene = load_scene(EXAMPLE / "scene.npz")
     goal = (EXAMPLE / "goal.g").read_text()
     config = LoopConfig(max_steps=4, time_limit=60.0, memory=memory, replan=replan)
+    successor = successor or make_successor("oracle", domain)
     with SimExecutor.from_scene(scene) as executor:
-        return run_closed_loop(
-            executor, goal, domain, make_successor("oracle", domain), config, **hooks
-        )
+        return run_closed_loop(executor, goal, domain, successor, config, **hooks)
 
 
 def test_closed_loop_needs_the_memory_when_the_plan_hides_an_object() -> None:
@@ -336,6 +335,18 @@ def test_the_loop_keeps_a_plan_whose_rest_still_reaches_the_goal() -> None:
     each = example_episode(True, "each", on_plan=plans.append)
     assert each.reached and [s.replanned for s in each.steps] == [True, True]
     assert len(plans) == 2
+
+
+def test_the_loop_reads_each_view_once_beside_the_planner() -> None:
+    # Movability, the kept plan's replay and the memory's predicted motion share one
+    # encoding of each view; only the planner's search encodes it again.
+    successor = make_successor("oracle", default_domain())
+    read, encodings = successor.initial, []
+    successor.initial = lambda scene: encodings.append(scene.names) or read(scene)
+    plans = []
+    episode = example_episode(True, "needed", successor, on_plan=plans.append)
+    assert episode.reached and len(episode.steps) == 2 and len(plans) == 1
+    assert len(encodings) == len(episode.steps) + len(plans)
 
 
 class FakesFirst:

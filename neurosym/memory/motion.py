@@ -17,21 +17,27 @@ import numpy as np
 from neurosym.lang.domain import Domain
 from neurosym.plan import PlanStep
 from neurosym.planner.actions import step_action
-from neurosym.planner.successor import Successor
+from neurosym.planner.successor import Prediction, Successor
 from neurosym.scene import Scene
 
 
 def predicted_motion(
-    successor: Successor, scene: Scene, steps: Sequence[PlanStep], domain: Domain
+    successor: Successor,
+    scene: Scene,
+    steps: Sequence[PlanStep],
+    domain: Domain,
+    start: Prediction | None = None,
 ) -> dict[str, np.ndarray]:
     """Predicted translation (3,) of every segment of ``scene`` over the executed ``steps``.
 
+    ``start`` is the successor's reading of ``scene`` where the caller has one.
     Segments without a predicted box (no points in ``scene``) are left out:
     nothing is known of them to move.
     """
     if not steps:
         return {}
-    start = successor.initial(scene)
+    if start is None:
+        start = successor.initial(scene)
     pred = start
     for step in steps:
         pred = successor.successors(pred, 0, step_action(step, scene, domain))

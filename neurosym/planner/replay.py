@@ -76,16 +76,18 @@ def still_reaches(
     steps: Sequence[PlanStep],
     threshold: float,
     avoid: Avoid | None = None,
+    root: Prediction | None = None,
 ) -> bool:
     """Whether ``steps``, replayed on ``scene`` (a new view), are predicted to reach ``goal``.
 
     A step naming a segment the scene lacks cannot be replayed, and a first
     step of ``avoid`` (one a closed loop tried from here before) is turned
-    down at the root as the search turns it down.
+    down at the root as the search turns it down.  ``root`` is the
+    successor's reading of ``scene`` where the caller has one.
     """
     actions = [as_action(s, scene, domain) for s in steps]
     if not actions or any(a is None for a in actions):
         return False
-    root = replace(successor.initial(scene), avoid=avoid)
+    root = replace(root if root is not None else successor.initial(scene), avoid=avoid)
     choices = ChoiceGenerator(scene, domain, goal)
     return bool(reaching(successor, choices, root, [actions], threshold)[0])
