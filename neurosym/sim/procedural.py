@@ -11,7 +11,7 @@ Names follow ``<furniture>_<part>[_<index>]`` (docs/furniture.md), indices
 counted from the bottom: ``shelf_layer_0``, ``shelf_frame`` or
 ``shelf_side_left`` / ``shelf_side_right`` / ``shelf_back``;
 ``cabinet_body``, ``cabinet_drawer_0``; ``table_top``, ``table_tray_0``,
-``table_bin_0``, ``table_crate_0``; ``desk_top``, ``desk_basin``;
+``table_bin_0``, ``table_crate_0``, ``table_basin``; ``desk_top``, ``desk_basin``;
 ``stack_board_0``; ``wall_panel``, ``wall_board_0``.
 
 Solid parts (boards, legs) have one component per piece, open boxes one
@@ -61,6 +61,8 @@ REACH_Y = 1.25
 OPEN_ROOM = 0.3
 #: Legs and posts (metres, square section).
 LEG = 0.04
+#: Share of tables whose top has a basin sunk into it.
+BASIN_SHARE = 0.3
 
 Box = tuple[tuple[float, float, float], tuple[float, float, float]]
 
@@ -226,7 +228,10 @@ def _leg(corner: tuple[float, float], toward: tuple[float, float], z: float) -> 
 
 
 def table(rng: np.random.Generator) -> tuple[PartSpec, ...]:
-    """A table of random size carrying 1-3 trays, bins and crates of random size and wall height."""
+    """A table of random size carrying 1-3 trays, bins and crates of random size and wall height.
+
+    Some tables have a basin sunk into the top, rim flush (``table_basin``).
+    """
     width = float(rng.uniform(0.6, 1.0))
     depth = float(rng.uniform(0.4, 0.7))
     height = float(rng.uniform(0.35, 0.8))
@@ -239,9 +244,17 @@ def table(rng: np.random.Generator) -> tuple[PartSpec, ...]:
         (x0 + 0.03, y1 - 0.03),
     ]
     legs = [_leg(c, (0.0, 0.0), height - thick) for c in corners]
-    top = [((x0, y0, height - thick), (x1, y1, height))]
-    placed: list[tuple[float, float, float, float]] = []
     items: list[PartSpec] = []
+    placed: list[tuple[float, float, float, float]] = []
+    if rng.random() < BASIN_SHARE:
+        # A basin sunk into the top, its rim flush with it (a counter's sink): the top is
+        # the boards round the hole, and what stands on it keeps clear of the hole.
+        rects, hole = _top_rects(rng, "basin", width, depth)
+        items.append(_sunk_basin(rng, "table_basin", hole, height, height - thick))
+        placed.append(hole)
+    else:
+        rects = [(x0, y0, x1, y1)]
+    top = [((a, b, height - thick), (c, e, height)) for a, b, c, e in rects]
     counts = {"tray": 0, "bin": 0, "crate": 0}
     for _ in range(int(rng.integers(1, 4))):
         kind = str(rng.choice(list(counts)))
@@ -291,9 +304,9 @@ def table(rng: np.random.Generator) -> tuple[PartSpec, ...]:
                     wall=wall,
                 )
             )
-    # The table top's surface; placement finds the items' room taken by the engine.
-    surface = _surface((x0, y0), (x1, y1), height, OPEN_ROOM)
-    main = _solid("table_top", "support", top + legs, tint(rng, WOOD), (surface,))
+    # The table top's surfaces; placement finds the items' room taken by the engine.
+    surfaces = _board_surfaces(rects, height)
+    main = _solid("table_top", "support", top + legs, tint(rng, WOOD), surfaces)
     return _stand(rng, [main, *items])
 
 
@@ -344,6 +357,32 @@ def _corner_legs(rects: list, z: float, inset: float = 0.03) -> list[Box]:
     return out
 
 
+def _board_surfaces(rects: list, height: float) -> tuple[Surface, ...]:
+    """The open surface of each board of a top wide enough to stand something on."""
+    return tuple(
+        _surface((a, b), (c, e), height, OPEN_ROOM)
+        for a, b, c, e in rects
+        if min(c - a, e - b) > 0.1
+    )
+
+
+def _sunk_basin(
+    rng: np.random.Generator, name: str, hole: tuple, height: float, underside: float
+) -> PartSpec:
+    """A basin filling ``hole`` in a top at ``height``, its rim flush with the top, and deep
+    enough to hold an object but 5 cm clear of the ground below ``underside``."""
+    depth = float(rng.uniform(0.08, min(0.16, underside - 0.05)))
+    hx0, hy0, hx1, hy1 = hole
+    return open_box(
+        name,
+        "container",
+        vec(hx0, hy0, height - depth),
+        vec(hx1 - hx0, hy1 - hy0, depth),
+        0.012,
+        tint(rng, GREY),
+    )
+
+
 def desk(rng: np.random.Generator) -> tuple[PartSpec, ...]:
     """A top that is not a box: L-shaped, notched, with a cut-out, with a basin, or overhanging.
 
@@ -370,24 +409,9 @@ def desk(rng: np.random.Generator) -> tuple[PartSpec, ...]:
         rects, hole = _top_rects(rng, kind, w, d)
         boxes = [((a, b, z0), (c, e, height)) for a, b, c, e in rects]
         boxes += _corner_legs(rects, z0)
-        surfaces = tuple(
-            _surface((a, b), (c, e), height, OPEN_ROOM)
-            for a, b, c, e in rects
-            if min(c - a, e - b) > 0.1
-        )
+        surfaces = _board_surfaces(rects, height)
         if kind == "basin" and hole is not None:
-            depth = float(rng.uniform(0.08, min(0.16, z0 - 0.05)))
-            hx0, hy0, hx1, hy1 = hole
-            parts.append(
-                open_box(
-                    "desk_basin",
-                    "container",
-                    vec(hx0, hy0, height - depth),
-                    vec(hx1 - hx0, hy1 - hy0, depth),
-                    0.012,
-                    tint(rng, GREY),
-                )
-            )
+            parts.append(_sunk_basin(rng, "desk_basin", hole, height, z0))
     parts.insert(0, _solid("desk_top", "support", boxes, colour, surfaces))
     return _stand(rng, parts)
 
@@ -470,7 +494,7 @@ Builder = Callable[[np.random.Generator], tuple[PartSpec, ...]]
 BUILDERS: dict[str, tuple[Builder, str, int]] = {
     "proc_shelf": (shelf, "2-4 layers; walls as one frame, three segments, or none", 6),
     "proc_cabinet": (cabinet, "a carcass with 1-3 open drawers in rows", 4),
-    "proc_table": (table, "a table with 1-3 trays, bins and crates", 4),
+    "proc_table": (table, "a table with 1-3 trays, bins and crates, or a sunk basin", 5),
     "proc_desk": (desk, "an L-shaped, notched, cut-out, basin or overhanging top", 2),
     "proc_boards": (boards, "stacked boards, or boards on a wall panel", 4),
 }

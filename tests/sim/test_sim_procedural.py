@@ -12,7 +12,7 @@ from simkit import thing
 from neurosym.relations import RELATIONS
 from neurosym.sim.furniture import FAMILIES, FAMILY_SPECS, ORIGINAL_FAMILIES, sample_furniture
 from neurosym.sim.labels import compute_labels
-from neurosym.sim.parts import MIN_FRONT_Y, BoxPiece, PartSpec, Surface, posed
+from neurosym.sim.parts import MIN_FRONT_Y, BoxPiece, PartSpec, Surface, posed, rotation
 from neurosym.sim.procedural import REACH_X, REACH_Y, YAW_DEG
 from neurosym.sim.scenes import generate_world
 from neurosym.sim.state import SimState
@@ -24,7 +24,7 @@ SEEDS = range(4)
 SCHEME = {
     "proc_shelf": r"shelf_(layer_\d|frame|side_left|side_right|back)",
     "proc_cabinet": r"cabinet_(body|drawer_\d)",
-    "proc_table": r"table_(top|tray_\d|bin_\d|crate_\d)",
+    "proc_table": r"table_(top|tray_\d|bin_\d|crate_\d|basin)",
     "proc_desk": r"desk_(top|basin)",
     "proc_boards": r"(stack_board_\d|wall_panel|wall_board_\d)",
 }
@@ -119,6 +119,25 @@ def test_desk_draws_every_top_that_is_not_a_box() -> None:
         boards = sum(pc.half_extents[2] < 0.03 for pc in top.pieces)
         seen.add({2: "two boards", 3: "three boards", 4: "four boards", 1: "one board"}[boards])
     assert {"basin", "two boards", "three boards", "four boards", "one board"} <= seen
+
+
+def test_some_tables_have_a_basin_sunk_flush_into_their_top_and_nothing_over_it() -> None:
+    sunk = 0
+    for seed in range(40):
+        specs = {pt.name: pt for pt in parts("proc_table", seed)}
+        if "table_basin" not in specs:
+            assert len(specs["table_top"].pieces) == 5  # one board and four legs
+            continue
+        sunk += 1
+        basin, top = specs.pop("table_basin"), specs.pop("table_top")
+        assert basin.type == "container" and len(top.pieces) == 8  # four boards round it
+        np.testing.assert_allclose(basin.bounds()[1][2], top.bounds()[1][2], atol=1e-5)
+        (hole,) = basin.rects()
+        for item in specs.values():  # trays, bins and crates stand clear of the hole
+            (rect,) = item.rects()
+            gap = np.abs(rotation(-hole.yaw) @ (rect.centre - hole.centre)) - hole.half - rect.half
+            assert np.any(gap > 0.03), (seed, item.name)
+    assert 5 <= sunk <= 20
 
 
 @pytest.mark.parametrize("family", PROCEDURAL)
