@@ -50,19 +50,19 @@ bench: setup
 bench-planning: setup
 	$(BIN)/python benchmarks/planning.py $(BENCH_PLANNING_ARGS)
 
-# Reproduce the shipped default model from nothing (about 65 min on 2 cores): collect
+# Reproduce the shipped default model from nothing (about 80 min on 2 cores): collect
 # diverse, noisy worlds, train, copy.  The worlds: the original and procedural furniture
 # except proc_desk (held out), the `train` camera range (half the original camera, half an
 # orbiting head or wrist camera), the extended library's training objects, the noisy sensor.
 # Validation is a seeded share of the training episodes, so nothing held out is ever seen.
-MODEL_JSON := {"width": 96, "point_width": 64, "encoder_layers": 2}
+MODEL_JSON := {"width": 128, "point_width": 64, "encoder_layers": 3}
 TRAIN_ENVS := shelf,table,drawer,proc_shelf,proc_cabinet,proc_table,proc_boards
 DIVERSE := --episodes 3000 --steps 4 --out data/diverse --workers 2 --seed 0 --camera train \
 	--library extended --objects train --heldout-family proc_desk --noise
-# The eRDTransformer trains alone on both cores: 36 epochs (about 70 s each), the learning
+# The eRDTransformer trains alone on both cores: 36 epochs (about 90 s each), the learning
 # rate's cosine run to its end. The eRD-GNN baseline keeps the settings that made
 # benchmarks/models/gnn_diverse (trained beside the first diverse model, one thread each).
-TRAIN_ERDT := --epochs 36 --patience 8 --val-fraction 0.15 --threads 2 --time-limit 3600
+TRAIN_ERDT := --epochs 36 --patience 8 --val-fraction 0.15 --threads 2 --time-limit 4200
 TRAIN := --epochs 40 --patience 5 --val-fraction 0.15 --threads 1 --time-limit 2400
 model: setup
 	$(BIN)/neurosym collect --env $(TRAIN_ENVS) $(DIVERSE)

@@ -22,8 +22,8 @@ from neurosym.relations import RELATIONS
 ARCHITECTURES = ("erdt", "gnn")
 #: Accepted range of every size.  A config.json comes with a downloaded checkpoint, so a
 #: size is bounded before it is allocated: ``max_ids: 1e9`` would ask for an embedding of
-#: a billion rows.  At the largest sizes a model has about 10^8 parameters (400 MB), 150
-#: times the shipped one (width 96, 2 layers), far more than plans on a CPU in time.
+#: a billion rows.  At the largest sizes a model has about 10^8 parameters (400 MB), 90
+#: times the shipped one (width 128, 3 layers), far more than plans on a CPU in time.
 SIZE_BOUNDS: dict[str, tuple[int, int]] = {
     "points_per_segment": (8, 4096),
     "max_ids": (2, 1024),

@@ -10,6 +10,7 @@ import plankit
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.choices import ChoiceGenerator
+from neurosym.planner.export import to_plan
 from neurosym.planner.geometric_successor import (
     CONTACT_GAP,
     GEOMETRY_DISCOUNT,
@@ -27,15 +28,24 @@ def learned(domain, discount: bool = True) -> GeometricSuccessor:
     return GeometricSuccessor(LearnedModel.load(None, domain), domain, discount)
 
 
-def test_default_model_plans_a_one_step_goal():
+def test_default_model_plans_a_one_step_goal_that_works_in_physics():
     # A camera's view of a simulated table (the model was trained on such views, not on
-    # the solid point grids of plankit's scenes).
+    # the solid point grids of plankit's scenes).  The shipped model gives the can put
+    # straight into the bin 0.58 and plans two short pushes first (benchmarks/RESULTS.md,
+    # session 12): the plan is judged by where it ends and by executing it.
+    from neurosym.sim.executor import SimExecutor
+
     scene = load_scene(EXAMPLES / "table" / "scene.npz")
-    successor = learned(plankit.domain())
-    result, _ = plankit.solve(scene, "inside(pink_can, bin)", successor=successor)
-    assert result.found
-    assert [n.action.skill for n in result.plan] == ["pick_place"]
-    assert result.plan[-1].literals[0] >= 0.7
+    domain = plankit.domain()
+    result, _ = plankit.solve(scene, "inside(pink_can, bin)", successor=learned(domain))
+    assert result.found and 1 <= len(result.plan) <= 3
+    last = result.plan[-1].action
+    assert last.skill == "pick_place" and scene.names[last.target] == "pink_can"
+    assert scene.names[last.support] == "bin" and result.plan[-1].literals[0] >= 0.7
+    plan = to_plan(result.tree, result.plan, True, "inside(pink_can, bin)", result.stats)
+    with SimExecutor.from_scene(scene) as executor:
+        assert all(executor.execute(step).ok for step in plan.steps)
+        assert executor.goal_holds(plankit.goal("inside(pink_can, bin)", scene), domain)
 
 
 def test_placements_into_occupied_space_are_invalid():
