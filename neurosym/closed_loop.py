@@ -244,10 +244,12 @@ def plan_once(
     planner: str,
     search: SearchConfig,
     avoid: Avoid | None = None,
+    root: Prediction | None = None,
 ) -> tuple[Plan, dict]:
-    """Search for a plan on ``scene`` that does not begin with a step of ``avoid``;
-    returns it and its search tree as JSON."""
-    result = planner_class(planner)(successor, scene, goal, domain, search, avoid).run()
+    """Search for a plan on ``scene`` (``root``: the successor's reading of it, where
+    the caller has one) that does not begin with a step of ``avoid``; returns it and its
+    search tree as JSON."""
+    result = planner_class(planner)(successor, scene, goal, domain, search, avoid, root).run()
     result.stats["planner"] = planner
     result.stats["successor"] = successor.name
     plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
@@ -368,8 +370,8 @@ def run_closed_loop(
         planning, thinned = limit_points(observed_only(belief))
         if thinned:
             say(f"  {thinned}")
-        # One reading of the view serves movability, the kept plan's replay and the
-        # memory's predicted motion; the planner, when it runs, encodes the view itself.
+        # One reading of the view serves movability, the kept plan's replay, the search
+        # and the memory's predicted motion.
         root = successor.initial(planning)
         movable = movability(planning, successor, root)
         lost = [n for n in named_segments(full_goal) if n not in planning.names]
@@ -407,7 +409,7 @@ def run_closed_loop(
             if avoid:
                 say(f"  not beginning with {len(avoid.actions)} step(s) tried from here before")
             plan, tree = plan_once(
-                successor, planning, goal, domain, config.planner, search, avoid
+                successor, planning, goal, domain, config.planner, search, avoid, root
             )
             if log is not None:
                 log.plan(k, plan, tree)

@@ -337,16 +337,16 @@ def test_the_loop_keeps_a_plan_whose_rest_still_reaches_the_goal() -> None:
     assert len(plans) == 2
 
 
-def test_the_loop_reads_each_view_once_beside_the_planner() -> None:
-    # Movability, the kept plan's replay and the memory's predicted motion share one
-    # encoding of each view; only the planner's search encodes it again.
+def test_the_loop_reads_each_view_once() -> None:
+    # Movability, the kept plan's replay, the search and the memory's predicted motion
+    # share one encoding of each view.
     successor = make_successor("oracle", default_domain())
     read, encodings = successor.initial, []
     successor.initial = lambda scene: encodings.append(scene.names) or read(scene)
     plans = []
     episode = example_episode(True, "needed", successor, on_plan=plans.append)
     assert episode.reached and len(episode.steps) == 2 and len(plans) == 1
-    assert len(encodings) == len(episode.steps) + len(plans)
+    assert len(encodings) == len(episode.steps)
 
 
 class FakesFirst:

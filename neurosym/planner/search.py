@@ -156,6 +156,9 @@ class Planner(ABC):
 
     One instance plans one goal on one scene; ``run()`` returns the result.
     ``avoid`` names first steps the plan may not take (a closed loop's tried steps).
+    ``root`` is the successor's reading of ``scene`` where the caller has made it
+    already (a closed loop reads each view once); its encoding is then the
+    caller's time, not the search's.
     """
 
     name = "planner"
@@ -168,10 +171,12 @@ class Planner(ABC):
         domain: Domain,
         config: SearchConfig,
         avoid: Avoid | None = None,
+        root: Prediction | None = None,
     ) -> None:
         self.successor, self.scene, self.goal, self.domain = successor, scene, goal, domain
         self.config = config
         self.avoid = avoid
+        self.root = root
         self.rng = np.random.default_rng(config.seed)
         self.choices = ChoiceGenerator(scene, domain, goal)
         self.budget = Budget(0, 0, 0.0)
@@ -188,7 +193,8 @@ class Planner(ABC):
         searches (the Python API's Planner, a benchmark's worker).
         """
         self.successor.stats = SuccessorStats()
-        root = replace(self.successor.initial(self.scene), avoid=self.avoid)
+        read = self.root if self.root is not None else self.successor.initial(self.scene)
+        root = replace(read, avoid=self.avoid)
         scores = score_prediction(self.goal, self.domain, root, self.config.threshold)
         cfg = self.config
         unmet = unmet_literals(self.goal, scores.literals[0], cfg.threshold)
@@ -229,8 +235,9 @@ class BestFirstSearch(Planner):
         domain: Domain,
         config: SearchConfig,
         avoid: Avoid | None = None,
+        root: Prediction | None = None,
     ) -> None:
-        super().__init__(successor, scene, goal, domain, config, avoid)
+        super().__init__(successor, scene, goal, domain, config, avoid, root)
         self.seen: set[bytes] = set()
         self.scene_movable = np.zeros(scene.num_segments)
         self.generated = 0
