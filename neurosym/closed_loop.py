@@ -375,11 +375,14 @@ def run_closed_loop(
         root = successor.initial(planning)
         movable = movability(planning, successor, root)
         lost = [n for n in named_segments(full_goal) if n not in planning.names]
-        goal = None if lost else compile_goal(
-            goal_source, planning, domain, movable=movable, path=goal_path
-        )
-        avoid = tried.avoid(planning, movable, domain)
         replanned = config.replan == "each" or not planned
+        goal, avoid = None, None
+        if replanned or config.replan == "needed":
+            # The goal and the steps to avoid are compiled on a view only where it may be
+            # planned on or its kept plan replayed; a loop that never replans keeps its first.
+            if not lost:
+                goal = compile_goal(goal_source, planning, domain, movable=movable, path=goal_path)
+            avoid = tried.avoid(planning, movable, domain)
         if config.replan == "needed" and planned:
             # The last step worked and the rest of a found plan, replayed on the new view,
             # still reaches the goal: planning again would only reshuffle the steps.

@@ -349,6 +349,26 @@ def test_the_loop_reads_each_view_once() -> None:
     assert len(encodings) == len(episode.steps)
 
 
+def test_a_loop_that_never_replans_compiles_the_goal_for_its_first_plan_alone(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import neurosym.closed_loop as loop
+
+    compiled: list[str] = []
+
+    def counting(*args, **kwargs):
+        compiled.append(args[0])
+        return compile_goal(*args, **kwargs)
+
+    monkeypatch.setattr(loop, "compile_goal", counting)
+    never = example_episode(True, "never")
+    assert never.reached and len(never.steps) == 2
+    assert len(compiled) == 2  # the episode's goal text, then the first plan's
+    compiled.clear()
+    needed = example_episode(True, "needed")
+    assert needed.reached and len(compiled) == 3  # the second view's kept plan is replayed
+
+
 class FakesFirst:
     """An executor that answers its first step with ``outcome`` without doing it."""
 
