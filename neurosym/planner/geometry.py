@@ -152,7 +152,7 @@ class PlaceGeometry(SkillGeometry):
             uniform_fraction,
             may_contain=bool(hosts.hosts[s]),
             open_top=bool(hosts.open_tops[s]),
-            cells=scene.surfaces.cells(s, lo[s]) if scene.surfaces.mapped[s] else None,
+            cells=scene.surfaces.aims(s, lo[s]) if scene.surfaces.mapped[s] else None,
             cell=float(scene.surfaces.cell[s]),
         )
         out = np.zeros((n, len(self.skill.param_names)))

@@ -35,7 +35,10 @@ A top the camera sees edge-on (under :data:`MIN_ELEVATION`, or from below)
 shows its front edge and nothing behind it; its surface is then the cells of
 the hull of all its points (legs and edges mark a turned desk's corners,
 which its box does not) that lie behind a seen edge: a notch in the front
-shows no edge, and nothing says the top is there.
+shows no edge, and nothing says the top is there.  Such a hull is a guess past the
+edge (a cut-out in the middle of a desk seen level with its top shows nothing), so
+placements aim at the cells within :data:`AIM_REACH` of the seen edge where any lies
+there; the rest of the hull stays surface for what the search samples uniformly.
 
 Cells are a few centimetres wide, coarser than where an edge runs: an object
 whose centre is a few millimetres past a turned table's edge sits over a cell
@@ -87,6 +90,8 @@ OPEN_AREA = 4
 MIN_ELEVATION = np.radians(5.0)
 #: Scene key holding the camera's pose (4, 4), when the sensor knows it.
 CAMERA_KEY = "camera_to_world"
+#: On a top seen edge-on, placements aim this close (metres) to its seen edge.
+AIM_REACH = 0.08
 
 
 @dataclass(frozen=True)
@@ -96,18 +101,20 @@ class Surfaces:
     ``cell`` (S,) is each grid's cell side and ``mapped`` (S,) is false for
     segments without points (or too few near their top), which fall back to
     their box.  ``top`` (S, G, G) marks cells of the top surface (x index
-    first), ``count`` (S, G+1, G+1) is the summed-area table of ``top`` so
-    that any footprint's support is four lookups, and ``extremes`` (S, G, G,
-    8, 2) are each top cell's surface points farthest along
-    :data:`DIRECTIONS` (relative to the box corner).  Those three are filled
+    first), ``aim`` (S, G, G) those placements aim at (:meth:`aims`),
+    ``count`` (S, G+1, G+1) is the summed-area table of ``top`` so that any
+    footprint's support is four lookups, and ``extremes`` (S, G, G, 8, 2) are
+    each top cell's surface points farthest along
+    :data:`DIRECTIONS` (relative to the box corner).  Those four are filled
     per segment on first use (``made`` (S,) says which are), since a plan
     places things on a few of a scene's segments: read a map through
-    :meth:`surface`, :meth:`support` or :meth:`cells`.
+    :meth:`surface`, :meth:`support`, :meth:`cells` or :meth:`aims`.
     """
 
     cell: np.ndarray
     mapped: np.ndarray
     top: np.ndarray
+    aim: np.ndarray
     count: np.ndarray
     extremes: np.ndarray
     made: np.ndarray
@@ -141,6 +148,7 @@ class Surfaces:
             cell,
             mapped,
             np.zeros((s, GRID_MAX, GRID_MAX), bool),
+            np.zeros((s, GRID_MAX, GRID_MAX), bool),
             np.zeros((s, GRID_MAX + 1, GRID_MAX + 1), np.int32),
             np.zeros((s, GRID_MAX, GRID_MAX, len(DIRECTIONS), 2)),
             ~mapped,  # an unmapped segment has no map to make
@@ -162,11 +170,13 @@ class Surfaces:
             if src.edge_on[i]:
                 self.top[i] = _hull_cells(pts, lo[i], hi[i], side)
                 self.top[i] &= _behind_an_edge(pts, lo[i], hi[i], side, src.eye)
+                self.aim[i] = _near_the_edge(pts, lo[i], hi[i], side, self.top[i])
                 pts = pts[:0]  # its points are its front edge: each cell stands for its square
             else:
                 on = src.movable | (np.abs(lo[:, 2] - hi[i, 2]) < STANDS_ON)
                 on[i] = False
                 self.top[i] = _height_map(pts, lo, hi, i, side, src.view, on)
+                self.aim[i] = self.top[i]
             _extremes(pts, lo[i], hi[i], side, self.top[i], self.extremes[i])
             self.count[i, 1:, 1:] = self.top[i].cumsum(axis=0).cumsum(axis=1)
             self.made[i] = True
@@ -238,6 +248,16 @@ class Surfaces:
         ij = np.argwhere(self.surface(segment))
         return lo[:2] + (ij + 0.5) * self.cell[segment]
 
+    def aims(self, segment: int, lo: np.ndarray) -> np.ndarray:
+        """(N, 2) world (x, y) centres of the cells placements on the segment aim at.
+
+        Its top cells; on a top seen edge-on, those of them within
+        :data:`AIM_REACH` of its seen edge, where any is (module docstring).
+        """
+        self._make(np.array([segment]))
+        ij = np.argwhere(self.aim[segment])
+        return lo[:2] + (ij + 0.5) * self.cell[segment]
+
 
 @dataclass(frozen=True)
 class _Source:
@@ -298,9 +318,7 @@ def _behind_an_edge(
     surface: on the way from it to the camera no cell holds the top's points.
     """
     n = _cells_along(lo, hi, cell)
-    rim = pts[pts[:, 2] >= hi[2] - TOP_TOLERANCE]
-    edge = np.zeros((GRID_MAX, GRID_MAX), bool)
-    edge[tuple(_cell_of(rim[:, :2] - lo[:2], cell, n).T)] = True
+    edge = _edge_cells(pts, lo, hi, cell)
     ij = np.argwhere(np.ones(n, bool) & ~edge[: n[0], : n[1]])
     xy = lo[:2] + (ij + 0.5) * cell
     ray = _unit(eye[:2] - xy)
@@ -308,6 +326,34 @@ def _behind_an_edge(
     behind = edge.copy()
     behind[tuple(ij.T)] = _first_past(xy, ray, lo, cell, n, ~edge, ones) == 1.0
     return behind
+
+
+def _edge_cells(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float) -> np.ndarray:
+    """(G, G) the cells holding the segment's points at its top: a top seen edge-on shows
+    there its edge and nothing else."""
+    rim = pts[pts[:, 2] >= hi[2] - TOP_TOLERANCE]
+    edge = np.zeros((GRID_MAX, GRID_MAX), bool)
+    edge[tuple(_cell_of(rim[:, :2] - lo[:2], cell, _cells_along(lo, hi, cell)).T)] = True
+    return edge
+
+
+def _near_the_edge(
+    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray
+) -> np.ndarray:
+    """(G, G) the ``top`` cells whose centre lies within :data:`AIM_REACH` of the centre
+    of a cell holding seen edge points; all of ``top`` where none does."""
+    ij, edge = np.argwhere(top), np.argwhere(_edge_cells(pts, lo, hi, cell))
+    if not len(edge) or not len(ij):
+        return top
+    near = np.zeros(len(ij), bool)
+    for chunk in np.array_split(edge, max(1, len(edge) // 256)):
+        apart = np.linalg.norm(ij[:, None] - chunk[None], axis=2) * cell
+        near |= np.any(apart <= AIM_REACH, axis=1)
+    if not near.any():
+        return top
+    out = np.zeros_like(top)
+    out[tuple(ij[near].T)] = True
+    return out
 
 
 def _edge_on(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:

@@ -13,7 +13,13 @@ from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.lang.domain import default_domain
 from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
-from neurosym.planner.surfaces import Surfaces, camera_eye, convex_hull, within_hull
+from neurosym.planner.surfaces import (
+    AIM_REACH,
+    Surfaces,
+    camera_eye,
+    convex_hull,
+    within_hull,
+)
 from neurosym.scene import Scene
 
 BOX_LO, BOX_HI = (-0.02, 0.38, TOP), (0.02, 0.42, TOP + 0.04)
@@ -254,6 +260,29 @@ def test_a_top_seen_edge_on_is_its_box():
     level, above = scene(parts, eye=(0.0, -0.6, TOP + 0.02)), scene(parts, eye=(0.0, -0.6, 1.2))
     assert judge(level, 0.0, 0.7) == ""  # behind the edge, within what was seen of the table
     assert judge(above, 0.0, 0.7) == "no_surface"  # seen from above, that is open
+
+
+def test_placements_on_a_top_seen_edge_on_aim_near_its_seen_edge():
+    # Nothing shows the top behind its front edge (a cut-out there would look the same):
+    # placements aim within AIM_REACH of the edge, yet a sample behind still rests there.
+    edge = grid(-0.4, 0.4, 0.3, 0.33, TOP)
+    front = np.column_stack([edge[:, 0], np.full(len(edge), 0.3), edge[:, 2] - 0.01])
+    table = np.concatenate([edge, front, legs(-0.4, 0.4, 0.3, 0.9)])
+    parts = {
+        "table": ("environment", "support", table),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }
+    level = scene(parts, eye=(0.0, -0.6, TOP + 0.02))
+    domain = default_domain()
+    geometry = SceneGeometry.of(level, domain, np.array([False, True]))
+    b = level.boxes()
+    params = skill_geometries(domain)["pick_place"].propose(
+        b.lo, b.hi, 1, Aim(0), 400, np.random.default_rng(0), 0.0, geometry
+    )
+    cell = float(geometry.surfaces.cell[0])
+    assert params[:, 1].max() <= 0.33 + AIM_REACH + cell
+    assert params[:, 1].max() > 0.33 + AIM_REACH / 2  # the whole reach, not the edge alone
+    assert judge(level, 0.0, 0.7) == ""
 
 
 def test_a_turned_top_seen_edge_on_carries_within_its_corners():
