@@ -108,7 +108,7 @@ class Surfaces:
     :data:`DIRECTIONS` (relative to the box corner).  Those four are filled
     per segment on first use (``made`` (S,) says which are), since a plan
     places things on a few of a scene's segments: read a map through
-    :meth:`surface`, :meth:`support`, :meth:`cells` or :meth:`aims`.
+    :meth:`surface`, :meth:`support` or :meth:`aims`.
     """
 
     cell: np.ndarray
@@ -243,13 +243,9 @@ class Surfaces:
                 ok &= np.any(there & valid[..., None], axis=(1, 2))
         return ok
 
-    def cells(self, segment: int, lo: np.ndarray) -> np.ndarray:
-        """(N, 2) world (x, y) centres of the segment's top-surface cells, its box at ``lo``."""
-        ij = np.argwhere(self.surface(segment))
-        return lo[:2] + (ij + 0.5) * self.cell[segment]
-
     def aims(self, segment: int, lo: np.ndarray) -> np.ndarray:
-        """(N, 2) world (x, y) centres of the cells placements on the segment aim at.
+        """(N, 2) world (x, y) centres of the cells placements on the segment aim at, its
+        box at ``lo``.
 
         Its top cells; on a top seen edge-on, those of them within
         :data:`AIM_REACH` of its seen edge, where any is (module docstring).

@@ -176,14 +176,18 @@ def test_a_sparse_segment_falls_back_to_its_box():
     assert judge(s, 0.2, 0.75) == ""
 
 
-def test_placements_aim_where_a_surface_was_seen():
-    s = l_desk()
+def aimed(s: Scene) -> tuple[np.ndarray, SceneGeometry]:
+    """400 placements of the box (segment 1) aimed at segment 0, none uniform; the geometry."""
     domain = default_domain()
     geometry = SceneGeometry.of(s, domain, np.array([False, True]))
-    place = skill_geometries(domain)["pick_place"]
     b = s.boxes()
     rng = np.random.default_rng(0)
-    params = place.propose(b.lo, b.hi, 1, Aim(0), 400, rng, 0.0, geometry)
+    place = skill_geometries(domain)["pick_place"]
+    return place.propose(b.lo, b.hi, 1, Aim(0), 400, rng, 0.0, geometry), geometry
+
+
+def test_placements_aim_where_a_surface_was_seen():
+    params, _ = aimed(l_desk())
     x, y = params[:, 0], params[:, 1]
     assert not np.any((x > 0.03) & (y > 0.63))  # none over the missing corner (cell slack)
 
@@ -248,8 +252,8 @@ def test_the_hull_holds_its_points_and_nothing_outside(xy):
     assert not within_hull(pts.max(axis=0, keepdims=True) + 0.01, hull).any()
 
 
-def test_a_top_seen_edge_on_is_its_box():
-    # A camera level with the table sees the top's front edge and nothing behind it.
+def front_edge_table(eye_z: float) -> Scene:
+    """A table of which only the front edge (y 0.30-0.33) and the legs were seen."""
     edge = grid(-0.4, 0.4, 0.3, 0.33, TOP)
     front = np.column_stack([edge[:, 0], np.full(len(edge), 0.3), edge[:, 2] - 0.01])
     table = np.concatenate([edge, front, legs(-0.4, 0.4, 0.3, 0.9)])
@@ -257,7 +261,12 @@ def test_a_top_seen_edge_on_is_its_box():
         "table": ("environment", "support", table),
         "box": ("object", "box", cube(BOX_LO, BOX_HI)),
     }
-    level, above = scene(parts, eye=(0.0, -0.6, TOP + 0.02)), scene(parts, eye=(0.0, -0.6, 1.2))
+    return scene(parts, eye=(0.0, -0.6, eye_z))
+
+
+def test_a_top_seen_edge_on_is_its_box():
+    # A camera level with the table sees the top's front edge and nothing behind it.
+    level, above = front_edge_table(TOP + 0.02), front_edge_table(1.2)
     assert judge(level, 0.0, 0.7) == ""  # behind the edge, within what was seen of the table
     assert judge(above, 0.0, 0.7) == "no_surface"  # seen from above, that is open
 
@@ -265,20 +274,8 @@ def test_a_top_seen_edge_on_is_its_box():
 def test_placements_on_a_top_seen_edge_on_aim_near_its_seen_edge():
     # Nothing shows the top behind its front edge (a cut-out there would look the same):
     # placements aim within AIM_REACH of the edge, yet a sample behind still rests there.
-    edge = grid(-0.4, 0.4, 0.3, 0.33, TOP)
-    front = np.column_stack([edge[:, 0], np.full(len(edge), 0.3), edge[:, 2] - 0.01])
-    table = np.concatenate([edge, front, legs(-0.4, 0.4, 0.3, 0.9)])
-    parts = {
-        "table": ("environment", "support", table),
-        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
-    }
-    level = scene(parts, eye=(0.0, -0.6, TOP + 0.02))
-    domain = default_domain()
-    geometry = SceneGeometry.of(level, domain, np.array([False, True]))
-    b = level.boxes()
-    params = skill_geometries(domain)["pick_place"].propose(
-        b.lo, b.hi, 1, Aim(0), 400, np.random.default_rng(0), 0.0, geometry
-    )
+    level = front_edge_table(TOP + 0.02)
+    params, geometry = aimed(level)
     cell = float(geometry.surfaces.cell[0])
     assert params[:, 1].max() <= 0.33 + AIM_REACH + cell
     assert params[:, 1].max() > 0.33 + AIM_REACH / 2  # the whole reach, not the edge alone
