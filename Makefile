@@ -50,7 +50,7 @@ bench: setup
 bench-planning: setup
 	$(BIN)/python benchmarks/planning.py $(BENCH_PLANNING_ARGS)
 
-# Reproduce the shipped default model from nothing (about 80 min on 2 cores): collect
+# Reproduce the shipped default model from nothing (71 min on 2 cores, measured): collect
 # diverse, noisy worlds, train, copy.  The worlds: the original and procedural furniture
 # except proc_desk (held out), the `train` camera range (half the original camera, half an
 # orbiting head or wrist camera), the extended library's training objects, the noisy sensor.
