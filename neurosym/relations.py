@@ -112,6 +112,43 @@ def _strict_overlap(lo: np.ndarray, hi: np.ndarray, axes: slice) -> np.ndarray:
     return np.all((a_lo < b_hi) & (b_lo < a_hi), axis=-1)
 
 
+#: The relations of where a lies beside b, by (horizontal axis, side of b): left is a's
+#: centre on the lower x side.
+LATERAL = {"left": (0, -1.0), "right": (0, 1.0), "front": (1, -1.0), "behind": (1, 1.0)}
+
+
+def lateral_offsets(
+    lo: np.ndarray, hi: np.ndarray, relations: tuple[str, ...], margin: float = 0.0
+) -> np.ndarray:
+    """(..., S, S, L) whether a lies beside b as each of ``relations`` (of :data:`LATERAL`)
+    says, with a's box moved by up to ``margin`` (metres) along each horizontal axis.
+
+    Beside is the offset part of left/right/front/behind: a's centre past b's side
+    and a's side past b's centre, the centres' offset mainly along the axis
+    (:data:`DIRECTION_COSINE`).  :func:`relation_tensor` adds that the two stand
+    at one height or share a support; a planner asks for a margin on a predicted
+    state, where a placed object lands a centimetre or two from its aim and a box
+    seen from one side lacks its back.
+    """
+    c = (lo + hi) / 2.0
+    d = c[..., :, None, :] - c[..., None, :, :]  # d[a, b] = c_a - c_b
+    ca, cb = c[..., :, None, :], c[..., None, :, :]
+    lo_a, lo_b = lo[..., :, None, :], lo[..., None, :, :]
+    hi_a, hi_b = hi[..., :, None, :], hi[..., None, :, :]
+    out = []
+    for r in relations:
+        axis, sign = LATERAL[r]
+        m = margin
+        if sign < 0:  # a lies on the negative side of b
+            beyond = (ca[..., axis] + m < lo_b[..., axis]) & (hi_a[..., axis] + m < cb[..., axis])
+        else:
+            beyond = (ca[..., axis] - m > hi_b[..., axis]) & (lo_a[..., axis] - m > cb[..., axis])
+        # The offset's worst shift: m less along the axis, m more across it.
+        along, across = np.abs(d[..., axis]) - m, np.abs(d[..., 1 - axis]) + m
+        out.append(beyond & (along >= DIRECTION_COSINE * np.hypot(along, across)))
+    return np.stack(out, axis=-1)
+
+
 def relation_tensor(
     boxes: Boxes,
     contact: np.ndarray | None = None,
@@ -133,8 +170,6 @@ def relation_tensor(
     lo = np.where(valid[..., None], lo, 0.0)
     hi = np.where(valid[..., None], hi, 0.0)
     c = np.where(valid[..., None], c, 0.0)
-    d = c[..., :, None, :] - c[..., None, :, :]  # d[a, b] = c_a - c_b
-    dxy = np.linalg.norm(d[..., :2], axis=-1)
 
     if contact is None:
         touching = box_gap(Boxes(lo, hi)) <= CONTACT_TOLERANCE
@@ -165,19 +200,14 @@ def relation_tensor(
     share_support = (carries @ np.swapaxes(carries, -1, -2)) > 0
     side_ok = z_overlap | share_support
 
-    def lateral(axis: int, sign: float) -> np.ndarray:
-        if sign < 0:  # a lies on the negative side of b
-            beyond = (ca[..., axis] < lo_b[..., axis]) & (hi_a[..., axis] < cb[..., axis])
-        else:
-            beyond = (ca[..., axis] > hi_b[..., axis]) & (lo_a[..., axis] > cb[..., axis])
-        mainly = np.abs(d[..., axis]) >= DIRECTION_COSINE * dxy
-        return beyond & mainly & side_ok
+    def lateral(name: str) -> np.ndarray:
+        return lateral_offsets(lo, hi, (name,))[..., 0] & side_ok
 
     table = {
-        "left": lambda: lateral(0, -1.0),
-        "right": lambda: lateral(0, +1.0),
-        "front": lambda: lateral(1, -1.0),
-        "behind": lambda: lateral(1, +1.0),
+        "left": lambda: lateral("left"),
+        "right": lambda: lateral("right"),
+        "front": lambda: lateral("front"),
+        "behind": lambda: lateral("behind"),
         "above": lambda: above,
         "below": lambda: below,
         "contact": lambda: touching,

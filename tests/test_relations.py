@@ -23,6 +23,7 @@ from neurosym.relations import (
     Boxes,
     box_gap,
     boxes_from_points,
+    lateral_offsets,
     relation_tensor,
 )
 
@@ -220,6 +221,38 @@ def test_direction_at_59_degrees_is_in_both_cones_and_at_61_in_one():
     t61 = rt(_at_angle(61.0, 0, True), cube(0, 0, 0, 0.02))
     assert true_set(t59, 0, 1) == {"left", "behind"}
     assert true_set(t61, 0, 1) == {"behind"}
+
+
+@pytest.mark.parametrize(
+    ("past", "margin", "expected"), [(0.015, 0.0, True), (0.015, 0.02, False), (0.025, 0.02, True)]
+)
+def test_a_margin_moves_the_box_toward_the_other_first(past, margin, expected):
+    # a's centre lies ``past`` beyond b's left face; the margin asks that much more.
+    b = cube(0.0, 0.0, 0.0, 0.1)
+    a = cube(-0.05 - past, 0.0, 0.0, 0.02)
+    lo, hi = make_boxes(a, b).lo, make_boxes(a, b).hi
+    assert bool(lateral_offsets(lo, hi, ("left",), margin)[0, 1, 0]) is expected
+    assert bool(lateral_offsets(lo, hi, ("right",), margin)[0, 1, 0]) is False
+
+
+@pytest.mark.parametrize(("degrees", "expected"), [(50.0, True), (57.0, False)])
+def test_a_margin_narrows_the_cone(degrees, expected):
+    # 0.5 m away: 2 cm less along the axis and 2 cm more across it turns 57 degrees past
+    # the cone's 60, while 50 degrees stays inside it.
+    a, b = _at_angle(degrees, 1, False), cube(0, 0, 0, 0.02)
+    lo, hi = make_boxes(a, b).lo, make_boxes(a, b).hi
+    assert lateral_offsets(lo, hi, ("behind",), 0.0)[0, 1, 0]
+    assert bool(lateral_offsets(lo, hi, ("behind",), 0.02)[0, 1, 0]) is expected
+
+
+def test_lateral_offsets_without_a_margin_are_the_relations_beside():
+    # Side by side at one height, the relation tensor's lateral relations are the offsets.
+    boxes = make_boxes(cube(-0.3, 0.1, 0.0), cube(0.0, 0.0, 0.0), cube(0.05, 0.4, 0.0))
+    names = ("left", "right", "front", "behind")
+    t = relation_tensor(boxes, relations=names)
+    offsets = lateral_offsets(boxes.lo, boxes.hi, names) & ~np.eye(3, dtype=bool)[..., None]
+    assert offsets.any()
+    np.testing.assert_array_equal(t, offsets)
 
 
 def test_direction_ignores_height_difference():

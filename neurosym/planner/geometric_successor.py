@@ -20,6 +20,9 @@ oracle alike:
   a few millimetres between boxes that touch), so the goal test asks the
   model and the boxes to agree; a model without relations of its own (the
   oracle) gets the boxes' relations.
+- **The margin.**  A lateral relation the boxes show by less than
+  :data:`LATERAL_MARGIN` keeps at most :data:`neurosym.grounding.BELIEF`: it
+  may hold, but the goal test does not count on it, nor on its negation.
 """
 
 from __future__ import annotations
@@ -34,12 +37,17 @@ from neurosym.planner.geometry import Aim, SceneGeometry, SkillGeometry, skill_g
 from neurosym.planner.placement import REASONS, Outcome, rested_boxes
 from neurosym.planner.strays import without_strays
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer, WorldModel
+from neurosym.relations import LATERAL, lateral_offsets
 from neurosym.scene import Scene
 
 #: Share of a relation's probability kept where the predicted boxes contradict it.
 GEOMETRY_DISCOUNT = 0.5
 #: A predicted centre change shorter than this (metres) leaves the box where it was.
 MOTION_DEADBAND = 0.01
+#: Left/right/front/behind that the boxes show by less than this (metres) are not believed:
+#: a placed object lands a centimetre or two from where it was aimed, and a box seen from
+#: one side lacks its back.
+LATERAL_MARGIN = 0.02
 #: Boxes further apart than this (metres) contradict contact: partial views leave gaps of
 #: a few millimetres between boxes that touch, an object on a tray is centimetres above
 #: the table.
@@ -56,6 +64,8 @@ class GeometricSuccessor:
         self.discount = discount
         self.skills: dict[str, SkillGeometry] = skill_geometries(domain)
         self.contact = domain.relations.index("contact") if "contact" in domain.relations else None
+        self.lateral = tuple(r for r in domain.relations if r in LATERAL)
+        self.lateral_index = [domain.relations.index(r) for r in self.lateral]
         self.stats = SuccessorStats()
 
     def initial(self, scene: Scene) -> Prediction:
@@ -189,7 +199,15 @@ class GeometricSuccessor:
             # Partial views leave gaps of a few millimetres between boxes that touch, so
             # contact is contradicted only by a clear gap.
             holds[..., self.contact] = touching(pred.lo, pred.hi, CONTACT_GAP, fixed)
-        pred.relations = np.where(holds, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
+        relations = np.where(holds, pred.relations, pred.relations * GEOMETRY_DISCOUNT)
+        if self.lateral:
+            # Shown by a hair: neither the relation nor its negation is counted on.
+            k = self.lateral_index
+            sure = lateral_offsets(pred.lo, pred.hi, self.lateral, LATERAL_MARGIN)
+            marginal = holds[..., k] & ~sure
+            capped = np.minimum(relations[..., k], BELIEF)
+            relations[..., k] = np.where(marginal, capped, relations[..., k])
+        pred.relations = relations
 
 
 def _motion(change: np.ndarray, movable: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import plankit
 
+from neurosym.grounding import BELIEF
 from neurosym.planner.actions import ActionBatch
 from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.choices import ChoiceGenerator
@@ -14,10 +15,12 @@ from neurosym.planner.export import to_plan
 from neurosym.planner.geometric_successor import (
     CONTACT_GAP,
     GEOMETRY_DISCOUNT,
+    LATERAL_MARGIN,
     MOTION_DEADBAND,
     GeometricSuccessor,
 )
 from neurosym.planner.latent import LearnedModel, model_probabilities
+from neurosym.relations import LATERAL, lateral_offsets
 from neurosym.scene import load_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -113,8 +116,34 @@ def test_relations_the_boxes_contradict_are_discounted():
     holds[..., contact] = touching(boxes.lo, boxes.hi, CONTACT_GAP)
     assert (~holds).any() and (raw[~holds] > 0.01).any()
     assert (~holds[..., contact]).any()
-    np.testing.assert_allclose(checked[holds], raw[holds])
+    # Where the boxes show a lateral relation by less than the margin, it is capped instead.
+    k = [domain.relations.index(r) for r in LATERAL]
+    marginal = np.zeros_like(holds)
+    marginal[..., k] = holds[..., k] & ~lateral_offsets(boxes.lo, boxes.hi, LATERAL, LATERAL_MARGIN)
+    sure = holds & ~marginal
+    np.testing.assert_allclose(checked[sure], raw[sure])
     np.testing.assert_allclose(checked[~holds], raw[~holds] * GEOMETRY_DISCOUNT, rtol=1e-6)
+    np.testing.assert_allclose(checked[marginal], np.minimum(raw[marginal], BELIEF))
+
+
+def test_a_lateral_relation_shown_by_less_than_the_margin_is_not_counted_on():
+    # blue_box stands beside red_box on the table, its centre past red_box's right face by
+    # 1 cm (less than the margin) or by 6 cm: the model reads right(blue, red) either way.
+    domain = plankit.domain()
+    right = domain.relations.index("right")
+    top = plankit.TABLE_TOP
+    table = ("environment", "support", (-0.4, 0.3, 0.0), (0.4, 0.9, top))
+    red = ("object", "box", (-0.25, 0.45, top), (-0.19, 0.51, top + 0.06))
+    p = {}
+    for past in (0.01, 0.06):
+        x = -0.19 + past
+        blue = ("object", "box", (x - 0.025, 0.45, top), (x + 0.025, 0.50, top + 0.05))
+        scene = plankit.make_scene({"table": table, "red_box": red, "blue_box": blue})
+        raw = learned(domain, discount=False).initial(scene).relations[0, 2, 1, right]
+        assert raw >= 0.7
+        p[past] = learned(domain).initial(scene).relations[0, 2, 1, right]
+    assert p[0.01] <= BELIEF
+    assert p[0.06] >= 0.7
 
 
 def test_a_frame_is_no_support():
