@@ -5,7 +5,8 @@ often no box: an L-shaped desk has no surface over its missing corner, a
 top with a cut-out or a recessed basin has none at its box top there, a
 frame has none at all.  The points say where the surface is: each segment's
 footprint is cut into cells, and a cell holds its top surface when the
-segment's highest point in it is within :data:`TOP_TOLERANCE` of the box top.
+segment's highest point in it is within :data:`TOP_TOLERANCE` of the segment's top
+(its box top, unless that is a stray point's: :func:`top_height`).
 
 A cell without points is either hidden (behind or under something else, or
 between the sparse samples of a farthest-point-sampled segment) or open
@@ -37,8 +38,10 @@ the hull of all its points (legs and edges mark a turned desk's corners,
 which its box does not) that lie behind a seen edge: a notch in the front
 shows no edge, and nothing says the top is there.  Such a hull is a guess past the
 edge (a cut-out in the middle of a desk seen level with its top shows nothing), so
-placements aim at the cells within :data:`AIM_REACH` of the seen edge where any lies
-there; the rest of the hull stays surface for what the search samples uniformly.
+placements aim at the cells within :data:`AIM_REACH` of the seen edge, behind it from
+the camera, where any lies there (in front of an edge seen in the middle of the top may
+lie the cut-out whose far rim it is); the rest of the hull stays surface for what the
+search samples uniformly.
 
 Cells are a few centimetres wide, coarser than where an edge runs: an object
 whose centre is a few millimetres past a turned table's edge sits over a cell
@@ -62,8 +65,12 @@ from neurosym.errors import SceneError
 from neurosym.relations import Boxes
 from neurosym.scene import Scene
 
-#: A cell's highest point this close (metres) below the box top makes it top surface.
+#: A cell's highest point this close (metres) below the segment's top makes it top surface.
 TOP_TOLERANCE = 0.015
+#: A top is a height this share of the segment's points (at least :data:`TOP_COMPANY_MIN`)
+#: lies within :data:`TOP_TOLERANCE` under: one flying pixel above a desk is no top.
+TOP_COMPANY = 0.002
+TOP_COMPANY_MIN = 3
 #: Smallest and largest cell side (metres); in between, cells hold a few points each.
 CELL_MIN, CELL_MAX = 0.02, 0.06
 #: Cells per point spacing: a cell is this many times the mean spacing of the top points.
@@ -128,7 +135,7 @@ class Surfaces:
             movable = scene.movable()
         if movable is None:
             movable = np.zeros(scene.num_segments, bool)
-        boxes, eye, s = scene.boxes(), camera_eye(scene), scene.num_segments
+        boxes, eye, s = surface_boxes(scene), camera_eye(scene), scene.num_segments
         edge = np.array([eye is not None and _edge_on(eye, boxes.lo[i], boxes.hi[i])
                          for i in range(s)], bool)  # fmt: skip
         source = _Source(scene, boxes, np.asarray(movable, bool), eye, edge)
@@ -170,7 +177,7 @@ class Surfaces:
             if src.edge_on[i]:
                 self.top[i] = _hull_cells(pts, lo[i], hi[i], side)
                 self.top[i] &= _behind_an_edge(pts, lo[i], hi[i], side, src.eye)
-                self.aim[i] = _near_the_edge(pts, lo[i], hi[i], side, self.top[i])
+                self.aim[i] = _near_the_edge(pts, lo[i], hi[i], side, self.top[i], src.eye)
                 pts = pts[:0]  # its points are its front edge: each cell stands for its square
             else:
                 on = src.movable | (np.abs(lo[:, 2] - hi[i, 2]) < STANDS_ON)
@@ -272,6 +279,33 @@ class _Source:
         return None if self.eye is None else View.of(self.scene, self.eye)
 
 
+def surface_boxes(scene: Scene) -> Boxes:
+    """The segments' boxes with each top at :func:`top_height`, the height the maps are
+    made against.
+
+    A box's top is its highest point, and a noisy depth camera leaves the odd point a
+    couple of centimetres above a desk (at its edges, where depth jumps): against
+    that top no cell of the desk is top surface, the map has too few points to be
+    made, and the whole box would carry.
+    """
+    boxes = scene.boxes()
+    hi = boxes.hi.copy()
+    for i in range(scene.num_segments):
+        pts = scene.segment_points(i)
+        if len(pts):
+            hi[i, 2] = top_height(pts[:, 2])
+    return Boxes(boxes.lo, hi)
+
+
+def top_height(z: np.ndarray) -> float:
+    """The highest of the heights ``z`` under which :data:`TOP_COMPANY` of them (at least
+    :data:`TOP_COMPANY_MIN`) lie within :data:`TOP_TOLERANCE`; the highest where none is."""
+    up = np.sort(np.asarray(z, float))
+    company = np.arange(1, len(up) + 1) - np.searchsorted(up, up - TOP_TOLERANCE, side="left")
+    enough = np.flatnonzero(company >= max(TOP_COMPANY_MIN, TOP_COMPANY * len(up)))
+    return float(up[enough[-1]] if len(enough) else up[-1])
+
+
 def camera_eye(scene: Scene) -> np.ndarray | None:
     """The camera's world position, from the scene's optional ``camera_to_world`` key.
 
@@ -334,17 +368,27 @@ def _edge_cells(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float) ->
 
 
 def _near_the_edge(
-    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray
+    pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float, top: np.ndarray, eye: np.ndarray
 ) -> np.ndarray:
     """(G, G) the ``top`` cells whose centre lies within :data:`AIM_REACH` of the centre
-    of a cell holding seen edge points; all of ``top`` where none does."""
+    of a cell holding seen edge points, and not in front of it; all of ``top`` where none
+    does.
+
+    A seen edge is where the top begins, seen from the camera: the top runs on away
+    from the camera behind it.  In front of it may lie the hole whose far rim it is (a
+    cut-out in the middle of a desk shows its far rim at the top's height), so a cell
+    counts as near an edge only where it lies no more than half a cell nearer the camera,
+    along the way from the camera to that edge, than the edge does.
+    """
     ij, edge = np.argwhere(top), np.argwhere(_edge_cells(pts, lo, hi, cell))
     if not len(edge) or not len(ij):
         return top
     near = np.zeros(len(ij), bool)
     for chunk in np.array_split(edge, max(1, len(edge) // 256)):
-        apart = np.linalg.norm(ij[:, None] - chunk[None], axis=2) * cell
-        near |= np.any(apart <= AIM_REACH, axis=1)
+        offset = (ij[:, None] - chunk[None]) * cell  # (C, E, 2) from each edge cell
+        away = _unit(lo[:2] + (chunk + 0.5) * cell - eye[:2])  # (E, 2) camera to edge
+        behind = np.einsum("ced,ed->ce", offset, away) >= 0.0
+        near |= np.any((np.linalg.norm(offset, axis=2) <= AIM_REACH) & behind, axis=1)
     if not near.any():
         return top
     out = np.zeros_like(top)

@@ -18,6 +18,7 @@ from neurosym.planner.surfaces import (
     Surfaces,
     camera_eye,
     convex_hull,
+    top_height,
     within_hull,
 )
 from neurosym.scene import Scene
@@ -33,6 +34,15 @@ def l_desk() -> Scene:
         "desk": ("environment", "support", desk),
         "box": ("object", "box", cube(BOX_LO, BOX_HI)),
     })  # fmt: skip
+
+
+def l_desk_with_a_flying_pixel(height: float) -> Scene:
+    """:func:`l_desk` with one point of the desk ``height`` above its top, as a noisy depth
+    camera leaves at an edge."""
+    s = l_desk()
+    desk = np.concatenate([s.segment_points(0), [(-0.2, 0.4, TOP + height)]])
+    box = s.segment_points(1)
+    return scene({"desk": ("environment", "support", desk), "box": ("object", "box", box)})
 
 
 def behind_a_crate(
@@ -192,6 +202,23 @@ def test_placements_aim_where_a_surface_was_seen():
     assert not np.any((x > 0.03) & (y > 0.63))  # none over the missing corner (cell slack)
 
 
+@pytest.mark.parametrize("height", [0.02, 0.05])
+def test_one_flying_pixel_above_a_top_leaves_its_map_as_it_was(height):
+    # Against the stray point's height no cell of the desk would be top surface, its map
+    # would not be made, and the whole box, missing corner and all, would carry.
+    s = l_desk_with_a_flying_pixel(height)
+    z = TOP + height  # released at the box's top
+    assert judge(s, -0.2, 0.75, z) == ""
+    assert judge(s, 0.2, 0.75, z) == "no_surface"
+    assert top_height(s.segment_points(0)[:, 2]) == pytest.approx(TOP)
+
+
+def test_a_top_is_the_highest_height_with_company():
+    z = np.concatenate([np.full(500, 0.40), np.linspace(0.0, 0.39, 200), [0.43]])
+    assert top_height(z) == pytest.approx(0.40)  # one point above is no top
+    assert top_height(np.array([0.1, 0.2])) == pytest.approx(0.2)  # too few to tell: the highest
+
+
 def test_the_camera_pose_must_be_a_matrix():
     s = l_desk()
     s.extra["camera_to_world"] = np.zeros(3)
@@ -280,6 +307,24 @@ def test_placements_on_a_top_seen_edge_on_aim_near_its_seen_edge():
     assert params[:, 1].max() <= 0.33 + AIM_REACH + cell
     assert params[:, 1].max() > 0.33 + AIM_REACH / 2  # the whole reach, not the edge alone
     assert judge(level, 0.0, 0.7) == ""
+
+
+def test_placements_on_a_top_seen_edge_on_aim_behind_an_inner_rim_not_in_front_of_it():
+    # Level with the top, the camera sees its front edge (y 0.30-0.33) and, through a
+    # cut-out (x -0.1..0.1, y 0.45-0.60), the cut-out's far rim (y 0.60-0.62): the top runs
+    # on behind that rim, and in front of it is the hole.
+    s = front_edge_table(TOP + 0.02)
+    rim = grid(-0.1, 0.1, 0.6, 0.62, TOP)
+    face = np.column_stack([rim[:, 0], np.full(len(rim), 0.6), rim[:, 2] - 0.01])
+    table = np.concatenate([s.segment_points(0), rim, face])
+    box = cube(BOX_LO, BOX_HI)
+    parts = {"table": ("environment", "support", table), "box": ("object", "box", box)}
+    params, geometry = aimed(scene(parts, eye=(0.0, -0.6, TOP + 0.02)))
+    x, y = params[:, 0], params[:, 1]
+    cell = float(geometry.surfaces.cell[0])
+    hole = (np.abs(x) < 0.1 - cell) & (y > 0.33 + AIM_REACH + cell) & (y < 0.6 - cell)
+    assert not hole.any()
+    assert np.any((np.abs(x) < 0.1) & (y > 0.6))  # behind the rim, near it
 
 
 def test_a_turned_top_seen_edge_on_carries_within_its_corners():
