@@ -377,8 +377,8 @@ def _near_the_edge(
     A seen edge is where the top begins, seen from the camera: the top runs on away
     from the camera behind it.  In front of it may lie the hole whose far rim it is (a
     cut-out in the middle of a desk shows its far rim at the top's height), so a cell
-    counts as near an edge only where it lies no more than half a cell nearer the camera,
-    along the way from the camera to that edge, than the edge does.
+    counts as near an edge only where it lies no nearer the camera, along the way from
+    the camera to that edge, than the edge does.
     """
     ij, edge = np.argwhere(top), np.argwhere(_edge_cells(pts, lo, hi, cell))
     if not len(edge) or not len(ij):
