@@ -200,14 +200,17 @@ def relation_tensor(
     share_support = (carries @ np.swapaxes(carries, -1, -2)) > 0
     side_ok = z_overlap | share_support
 
-    def lateral(name: str) -> np.ndarray:
-        return lateral_offsets(lo, hi, (name,))[..., 0] & side_ok
+    asked = tuple(r for r in LATERAL if r in relations)
+    beside = {}
+    if asked:
+        offsets = np.moveaxis(lateral_offsets(lo, hi, asked), -1, 0)
+        beside = dict(zip(asked, offsets, strict=True))
 
     table = {
-        "left": lambda: lateral("left"),
-        "right": lambda: lateral("right"),
-        "front": lambda: lateral("front"),
-        "behind": lambda: lateral("behind"),
+        "left": lambda: beside["left"] & side_ok,
+        "right": lambda: beside["right"] & side_ok,
+        "front": lambda: beside["front"] & side_ok,
+        "behind": lambda: beside["behind"] & side_ok,
         "above": lambda: above,
         "below": lambda: below,
         "contact": lambda: touching,
