@@ -5,7 +5,13 @@ choices, samples K parameter vectors for each, and sends all children of one
 skill through the successor in one batched call.  Nodes are ordered by path
 cost plus a weighted heuristic (the best disjunct's sum of -log p over goal
 literals); the goal is tested when a child is generated, so a one-step plan
-costs one expansion.  Every budget (expanded nodes, depth, wall clock) holds,
+costs one expansion.  Expansion is partial (as in Partial Expansion A*): the
+choices that act on an object of a goal literal not yet holding are tried
+first, and the node goes back into the frontier, at its own priority, for the
+rest (moves that clear the way or shift what the goal already has).  Such a
+move cannot bring a literal closer by itself, so its children rank no better
+than their parent; a plan whose every step serves the goal never pays for
+them.  Every budget (expanded nodes, depth, wall clock) holds,
 and the same seed gives the same plan.
 """
 
@@ -71,6 +77,7 @@ class SearchConfig:
     cem_elite: float = 0.1
     shooting_sequences: int = 1000
     focus: bool = True
+    defer: bool = True
 
     def __post_init__(self) -> None:
         """Settings come from the command line: reject what no search can run with."""
@@ -242,6 +249,8 @@ class BestFirstSearch(Planner):
         self.scene_movable = np.zeros(scene.num_segments)
         self.generated = 0
         self.expanded = 0
+        # Node id -> choices left for its second, deferred expansion.
+        self.deferred: dict[int, list[Choice]] = {}
 
     def _key(self, pred: Prediction, i: int) -> bytes:
         """States with the same relations are the same to the goal: keep the best one."""
@@ -266,6 +275,30 @@ class BestFirstSearch(Planner):
             } - chosen
             chosen |= frontier
         return chosen
+
+    def _first_choices(self, node: Node, allowed: list[Choice]) -> list[Choice]:
+        """The choices to expand ``node`` with now; the rest wait in :attr:`deferred`.
+
+        First come the choices on an object of a goal literal that does not
+        hold at the node.  Nothing waits when a literal that does not hold may
+        change by moving anything (``clear``: whatever is on it), when no
+        choice acts on such an object, or when deferral is off.
+        """
+        threshold = self.config.threshold
+        unmet = [
+            lit for lit, p in zip(self.goal.literals, node.literals, strict=True) if p < threshold
+        ]
+        if not self.config.defer or not all(
+            self.domain.on_arguments_only(lit.predicate) for lit in unmet
+        ):
+            return allowed
+        serving = {a for lit in unmet for a in lit.args}
+        first = [c for c in allowed if c.target in serving]
+        rest = [c for c in allowed if c.target not in serving]
+        if first and rest:
+            self.deferred[node.id] = rest
+            return first
+        return allowed
 
     def _blocked(self, pred: Prediction, scores) -> np.ndarray:
         """(B,) extra steps: goal objects that must move but no skill may act on yet."""
@@ -377,15 +410,22 @@ class BestFirstSearch(Planner):
         return child, score_prediction(self.goal, self.domain, child, self.config.threshold)
 
     def expand(self, node: Node, clock: Clock) -> list[Node]:
+        """Children of ``node``: from its first choices, or, once they are in, from the rest."""
         pred, index = node.ref
-        node.expanded = True
         self.expanded += 1
-        allowed = self.choices.allowed(
-            pred.relations[index],
-            pred.movable[index],
-            self.config.threshold,
-            self._focus(pred, index),
-        )
+        if node.expanded:
+            allowed = self.deferred.pop(node.id)
+        else:
+            node.expanded = True
+            allowed = self._first_choices(
+                node,
+                self.choices.allowed(
+                    pred.relations[index],
+                    pred.movable[index],
+                    self.config.threshold,
+                    self._focus(pred, index),
+                ),
+            )
         k = self.config.samples
         by_skill: dict[str, list[Choice]] = {}
         for choice in allowed:
@@ -530,6 +570,8 @@ class BestFirstSearch(Planner):
                 break
             for c in children:
                 heapq.heappush(frontier, (c.priority, c.id))
+            if node.id in self.deferred:
+                heapq.heappush(frontier, (node.priority, node.id))
         if found is None and stop == "exhausted" and at_limit:
             stop = "depth"
         if found is None and stop == "exhausted" and clock.affordable() <= 0:

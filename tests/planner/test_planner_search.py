@@ -292,3 +292,37 @@ def test_a_plan_as_short_as_its_goal_allows_is_not_replayed(monkeypatch):
     monkeypatch.setattr(search, "_first_unneeded", replay)
     end = result.tree.nodes[result.tree.plan[-1]]
     assert search._shorten(end, Clock()) == (end, 0)
+
+
+def test_choices_off_the_unmet_literals_wait_until_they_are_needed():
+    """green_box is where the goal wants it: moving it is deferred, and never paid for."""
+    scene = flat_scene()
+    text = "on(red_box, tray) and on(green_box, table)"
+    lazy, _ = solve(scene, text)
+    eager, _ = solve(scene, text, defer=False)
+    assert lazy.found and eager.found
+    assert moves(lazy) == moves(eager) == [("pick_place", "red_box")]
+    green = scene.index("green_box")
+    assert all(lazy.tree.nodes[c].action.target != green for c in lazy.tree.children(0))
+    assert any(eager.tree.nodes[c].action.target == green for c in eager.tree.children(0))
+    assert lazy.stats["successor_states"] < eager.stats["successor_states"]
+
+
+def test_deferred_choices_are_expanded_when_the_first_ones_do_not_serve():
+    """The crate fills the tray: red_box fits only once the crate (deferred) has moved."""
+    top = plankit.TABLE_TOP
+    crate = ("object", "box", (0.1, 0.5, top + 0.02), (0.34, 0.74, top + 0.1))
+    scene = plankit.make_scene(
+        {"table": plankit._TABLE, "tray": plankit._TRAY, "red_box": plankit._RED, "crate": crate}
+    )
+    result, _ = solve(scene, "on(red_box, tray)")
+    assert result.found
+    assert [name for _, name in moves(result)] == ["crate", "red_box"]
+    # The root was expanded twice: red_box's choices, then the rest (the crate's).
+    assert result.stats["expanded"] > sum(n.expanded for n in result.tree.nodes)
+    targets = [result.tree.nodes[c].action.target for c in result.tree.children(0)]
+    crate_id = scene.index("crate")
+    assert crate_id in targets
+    assert targets == sorted(targets, key=lambda t: t == crate_id)
+    unlazy, _ = solve(scene, "on(red_box, tray)", defer=False)
+    assert unlazy.stats["expanded"] == sum(n.expanded for n in unlazy.tree.nodes)
