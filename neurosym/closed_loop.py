@@ -294,14 +294,16 @@ def execute_and_remember(
 
     ``planning`` is the scene the step was chosen on: the successor rolls the
     step out from there (``root``, its reading of ``planning``, where the caller
-    has one; ``motion`` false: remembered segments stay put).
+    has one; ``motion`` false: remembered segments stay put).  The object of a
+    step that failed is forgotten where the new view does not show it
+    (:meth:`ObjectMemory.update`).
     """
     predict = memory is not None and motion
     change = predicted_motion(successor, planning, [step], domain, root) if predict else {}
     outcome = executor.execute(step)
     after = executor.observe()
     if memory is not None:
-        memory.update([step], change, after)
+        memory.update([step], change, after, failed=() if outcome.ok else (step.object,))
     return outcome, after
 
 
@@ -341,6 +343,7 @@ def run_closed_loop(
         memory.update((), {}, scene)
     text = goal_text(full_goal)
     tried = TriedSteps()
+    failed_out: set[str] = set()  # out of view after a step on them failed
     steps: list[LoopStep] = []
     pending: list[PlanStep] = []
     planned = False
@@ -404,7 +407,12 @@ def run_closed_loop(
                 # Without memory, or never seen at all (a camera may miss a thin plate):
                 # there are no points to plan with, and the robot cannot tell where it is.
                 stop = "lost"
-                why = "not remembered" if memory is None else "never seen"
+                if memory is None:
+                    why = "not remembered"
+                elif any(n in failed_out for n in lost):
+                    why = "forgotten when a step on it failed (where it went is unknown)"
+                else:
+                    why = "never seen"
                 reason = f"the goal names {', '.join(lost)}, out of view and {why}"
                 break
             cap = left if config.search.time_cap is None else min(config.search.time_cap, left)
@@ -457,6 +465,8 @@ def run_closed_loop(
         )
         tried.add(step, outcome.ok, planning, movable)
         unobserved = after.unobserved_names
+        if not outcome.ok and step.object in unobserved:
+            failed_out.add(step.object)
         record = LoopStep(
             index=k,
             step=step,

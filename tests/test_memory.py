@@ -134,6 +134,22 @@ def test_reappeared_object_is_refreshed_and_its_motion_reset() -> None:
     assert red.missed == () and red.last_seen == 3
 
 
+def test_an_object_a_failed_step_hid_is_forgotten_not_believed_at_the_target() -> None:
+    """It fell or stuck on its way: the predicted motion was for the step working."""
+    memory = ObjectMemory()
+    memory.update((), {}, make_scene())
+    change = {"red_box": np.array([0.1, 0.0, 0.0]), "blue_box": np.array([0.0, 0.1, 0.0])}
+    memory.update([step()], change, make_scene(hidden=("red_box", "blue_box")), failed=("red_box",))
+    assert "red_box" not in memory and "blue_box" in memory
+    np.testing.assert_allclose(memory.entry("blue_box").motion, [0.0, 0.1, 0.0])
+    # Seen after the failed step, it is where the view shows it.
+    moved = dict(BOXES, red_box=((0.2, 0.6, 0.4), (0.25, 0.65, 0.45)))
+    memory.update([step()], change, make_scene(moved), failed=("red_box",))
+    np.testing.assert_allclose(
+        memory.entry("red_box").predicted_centre, [0.225, 0.625, 0.425], atol=1e-6
+    )
+
+
 def test_renamed_away_object_is_dropped() -> None:
     memory = ObjectMemory()
     memory.update((), {}, make_scene())
@@ -566,3 +582,31 @@ def test_a_goal_object_never_seen_ends_the_episode_as_lost_not_as_an_error() -> 
         episode = run_closed_loop(Still(), "on(red_box, table)", domain, successor, config)
         assert episode.stop == "lost" and episode.steps == [] and not episode.reached
         assert ("never seen" if memory else "not remembered") in episode.reason
+
+
+class Dropping:
+    """An executor whose one step fails and drops ``red_box`` out of view; the goal never holds."""
+
+    def __init__(self) -> None:
+        self.dropped = False
+
+    def observe(self):
+        return make_scene(hidden=("red_box",) if self.dropped else ())
+
+    def execute(self, step: PlanStep) -> StepOutcome:
+        self.dropped = True
+        return StepOutcome(False, "red_box fell 0.4 m below the target after release")
+
+    def goal_holds(self, goal, domain):
+        return False
+
+
+def test_a_goal_object_lost_by_a_failed_step_ends_the_episode_as_lost() -> None:
+    """Believed at the failed step's target, the planner would say the goal holds."""
+    domain = default_domain()
+    successor = make_successor("oracle", domain)
+    config = LoopConfig(max_steps=3, time_limit=30.0, memory=True)
+    episode = run_closed_loop(Dropping(), "on(red_box, blue_box)", domain, successor, config)
+    assert len(episode.steps) == 1 and not episode.steps[0].outcome.ok
+    assert episode.stop == "lost" and not episode.reached
+    assert "red_box" in episode.reason and "a step on it failed" in episode.reason

@@ -118,6 +118,7 @@ class ObjectMemory:
         executed: Sequence[PlanStep],
         pose_change: Mapping[str, np.ndarray],
         observation: Scene,
+        failed: Sequence[str] = (),
     ) -> None:
         """Take in the actions executed since the last update and the observation after them.
 
@@ -127,7 +128,11 @@ class ObjectMemory:
         predicted not to move.  Segments the observation shows are refreshed
         (points, pose, motion reset); remembered ones it lists without points
         keep their points and add the predicted motion; remembered ones it no
-        longer lists are dropped.
+        longer lists are dropped.  ``failed`` names the objects of executed
+        steps that failed: the prediction was for the step working, and an
+        object that fell or stuck on its way is wherever physics left it, so
+        one the observation does not show is forgotten rather than believed
+        at the step's target.
         """
         moves: dict[str, np.ndarray] = {}
         for name, change in pose_change.items():
@@ -146,6 +151,8 @@ class ObjectMemory:
         for name, e in self.entries.items():
             if name not in listed:
                 continue  # renamed away by the tracker: forget, never plan with it twice
+            if name in failed:
+                continue  # seen again below, or lost where a step on it failed
             motion = e.motion + moves.get(name, np.zeros(3))
             kept[name] = replace(e, motion=motion, missed=e.missed + actions)
         boxes = observation.boxes()
