@@ -39,6 +39,7 @@ from planning import machine, replace_section
 from neurosym.bench.evaluate import EvalConfig, evaluate
 from neurosym.bench.report import detail_table, success_table, summarize, verdict_table
 from neurosym.bench.tasks import TaskSettings, generate_tasks
+from neurosym.errors import NeurosymError
 from neurosym.resources import default_model_dir
 
 HERE = Path(__file__).resolve().parent
@@ -139,4 +140,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except NeurosymError as exc:  # a family that cannot be made on this seed, say
+        print(f"planning_families.py: {exc}", file=sys.stderr)
+        sys.exit(2)

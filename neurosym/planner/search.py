@@ -10,9 +10,10 @@ choices that act on an object of a goal literal not yet holding are tried
 first, and the node goes back into the frontier, at its own priority, for the
 rest (moves that clear the way or shift what the goal already has).  Such a
 move cannot bring a literal closer by itself, so its children rank no better
-than their parent; a plan whose every step serves the goal never pays for
-them.  Every budget (expanded nodes, depth, wall clock) holds,
-and the same seed gives the same plan.
+than their parent (one that frees a blocked goal object ranks the same); a
+plan whose every step serves the goal never pays for them.  Every budget
+(expanded nodes, depth, wall clock) holds, and the same seed gives the same
+plan.
 """
 
 from __future__ import annotations
