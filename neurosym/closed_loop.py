@@ -343,7 +343,6 @@ def run_closed_loop(
         memory.update((), {}, scene)
     text = goal_text(full_goal)
     tried = TriedSteps()
-    failed_out: set[str] = set()  # out of view after a step on them failed
     steps: list[LoopStep] = []
     pending: list[PlanStep] = []
     planned = False
@@ -409,7 +408,10 @@ def run_closed_loop(
                 stop = "lost"
                 if memory is None:
                     why = "not remembered"
-                elif any(n in failed_out for n in lost):
+                elif any(
+                    not s.outcome.ok and s.step.object in lost and s.step.object in s.unobserved
+                    for s in steps
+                ):
                     why = "forgotten when a step on it failed (where it went is unknown)"
                 else:
                     why = "never seen"
@@ -465,8 +467,6 @@ def run_closed_loop(
         )
         tried.add(step, outcome.ok, planning, movable)
         unobserved = after.unobserved_names
-        if not outcome.ok and step.object in unobserved:
-            failed_out.add(step.object)
         record = LoopStep(
             index=k,
             step=step,
