@@ -343,8 +343,9 @@ class BestFirstSearch(Planner):
         times over and judged by the geometry in one batch for the expansion,
         before any goes to the successor, so that a cluttered support still
         gets k workable placements instead of k mostly blocked ones.  The
-        verdicts on the kept ones travel on to the successor, and the
-        rejections are recorded on the node.
+        verdicts on the kept ones travel on (the expansion sends only the
+        workable ones to the successor), and the rejections are recorded on
+        the node.
         """
         skill = choices[0].skill
         n = k * OVERSAMPLE
@@ -443,6 +444,11 @@ class BestFirstSearch(Planner):
             for _ in range(self.config.refine):
                 batch = self._refine(batch, choices, pred, index, clock)
                 outcome = None
+            if outcome is not None:
+                # A row the geometry turned down could only make an invalid child: the
+                # model never sees it (a third of the kept rows in cluttered scenes).
+                workable = np.flatnonzero(outcome.works)
+                batch, outcome = batch.take(workable), outcome.take(workable)
             out_of_time = False
             for start in range(0, len(batch), self.config.chunk):
                 rows = np.arange(start, min(start + self.config.chunk, len(batch)))

@@ -326,3 +326,29 @@ def test_deferred_choices_are_expanded_when_the_first_ones_do_not_serve():
     assert targets == sorted(targets, key=lambda t: t == crate_id)
     unlazy, _ = solve(scene, "on(red_box, tray)", defer=False)
     assert unlazy.stats["expanded"] == sum(n.expanded for n in unlazy.tree.nodes)
+
+
+def test_proposals_the_geometry_turned_down_never_reach_the_model():
+    """The crate fills the tray: none of red_box's placements there goes to the successor."""
+    top = plankit.TABLE_TOP
+    crate = ("object", "box", (0.1, 0.5, top + 0.02), (0.34, 0.74, top + 0.1))
+    scene = plankit.make_scene(
+        {"table": plankit._TABLE, "tray": plankit._TRAY, "red_box": plankit._RED, "crate": crate}
+    )
+    successor = plankit.oracle()
+    judged = successor.successors
+    verdicts = []
+
+    def recording(parent, index, actions, outcome=None):
+        if outcome is not None:  # the expansion's batches come with the geometry's verdict
+            verdicts.append(outcome.works.copy())
+        return judged(parent, index, actions, outcome)
+
+    successor.successors = recording
+    search = BestFirstSearch(
+        successor, scene, goal("on(red_box, tray)", scene), default_domain(), SearchConfig()
+    )
+    result = search.run()
+    assert result.found and verdicts
+    assert all(works.all() for works in verdicts)
+    assert sum(n.rejected.get("occupied", 0) for n in result.tree.nodes) > 0
