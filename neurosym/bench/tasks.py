@@ -94,12 +94,14 @@ MAX_K = 8
 TASK_FAMILIES = ("mixed", "one_support")
 #: Tasks per plan length at most (four-digit task ids).
 MAX_PER_K = 2000
-#: World seeds tried for one task before giving up.
-SEED_ATTEMPTS = 60
+#: World seeds tried for one task before giving up.  One support's four-step table tasks
+#: took more than 60 on two seeds (27 and 28): most worlds there have no purposeful step
+#: onto the shared support, or too few objects in view.
+SEED_ATTEMPTS = 200
 #: Skill proposals tried for one witness step before the world seed is given up.
 STEP_TRIES = 24
 #: Wall-clock bound on making one task (seconds); beyond it the set cannot be made.
-TASK_TIME_LIMIT = 300.0
+TASK_TIME_LIMIT = 600.0
 TASK_FILES = ("scene.npz", "goal.g", "witness.json", "meta.json")
 #: A task id names its folder and its result file, so it is one plain path part, short
 #: enough for any file system's names (255 bytes) with its result file's suffix.
@@ -635,10 +637,14 @@ def make_task(settings: TaskSettings, slot: Slot) -> tuple[Task, dict[str, bytes
             return task, files
     summary = "; ".join(f"{why} ({n}x)" for why, n in sorted(reasons.items())) or "out of time"
     worlds = "" if settings.worlds() == DEFAULT_WORLDS else f", {_worlds_text(settings)}"
+    tried = sum(reasons.values())
+    if tried >= SEED_ATTEMPTS:
+        spent = f"all {tried} world seeds it may try"
+    else:
+        spent = f"{tried} world seeds in the {TASK_TIME_LIMIT:.0f} s it may take"
     raise NeurosymError(
         f"could not make {task_id} ({k} steps, {env}, {settings.split} objects{worlds}) from "
-        f"{SEED_ATTEMPTS} world seeds within {TASK_TIME_LIMIT:.0f} s: {summary}. Ask for "
-        "shorter plans or another environment."
+        f"{spent}: {summary}. Ask for shorter plans or another environment."
     )
 
 

@@ -12,6 +12,7 @@ import pytest
 from benchkit import TINY, UNSEEN
 from datakit import task_snapshot
 
+from neurosym.bench import tasks as bench_tasks
 from neurosym.bench.tasks import TaskSettings, generate_tasks, load_tasks
 from neurosym.cli import bench as bench_cli
 from neurosym.cli import main
@@ -117,6 +118,27 @@ def test_bad_settings_are_one_readable_error(kwargs, message):
     base = {"ks": (1,), "n": 1, "envs": ("shelf",), "split": "heldout", "seed": 0}
     with pytest.raises(NeurosymError, match=message):
         TaskSettings(**{**base, **kwargs})
+
+
+@pytest.mark.parametrize(
+    "attempts, limit, says",
+    [
+        (3, 60.0, r"from all 3 world seeds it may try: no room \(3x\)"),
+        (3, 0.0, r"from 0 world seeds in the 0 s it may take: out of time"),
+    ],
+)
+def test_a_task_that_cannot_be_made_says_which_bound_ended_it(
+    monkeypatch, attempts, limit, says
+):
+    def rejected(*args):
+        raise bench_tasks._Rejected("no room")
+
+    monkeypatch.setattr(bench_tasks, "_attempt", rejected)
+    monkeypatch.setattr(bench_tasks, "SEED_ATTEMPTS", attempts)
+    monkeypatch.setattr(bench_tasks, "TASK_TIME_LIMIT", limit)
+    settings = TaskSettings((1,), 1, ("shelf",), "heldout", 0)
+    with pytest.raises(NeurosymError, match=f"could not make task_0001 .*{says}"):
+        bench_tasks.make_task(settings, settings.slots()[0])
 
 
 def test_cli_reports_bad_input_with_exit_2(tmp_path, capsys):
