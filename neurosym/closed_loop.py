@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
@@ -225,9 +225,20 @@ def named_segments(goal: Goal) -> tuple[str, ...]:
     return tuple(goal.names[i] for i in used)
 
 
-def require_seen(goal: Goal, memory: ObjectMemory) -> None:
-    """A goal may name unobserved segments only if the memory has seen them."""
+def require_seen(goal: Goal, memory: ObjectMemory, failed: Collection[str] = ()) -> None:
+    """A goal may name unobserved segments only if the memory has seen them and kept them.
+
+    ``failed`` names the objects of executed steps that failed: one out of view
+    was forgotten (:meth:`ObjectMemory.update`), and the error says so.
+    """
     unknown = [n for n in named_segments(goal) if n not in memory]
+    lost = [n for n in unknown if n in failed]
+    if lost:
+        raise NeurosymError(
+            f"{goal.path or 'the goal'}: names {', '.join(lost)}, whose executed step failed "
+            "and which this view does not show, so where it went is unknown; plan again from "
+            "a view that shows it."
+        )
     if unknown:
         raise NeurosymError(
             f"{goal.path or 'the goal'}: names {', '.join(unknown)}, which no observation has "

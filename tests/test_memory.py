@@ -486,6 +486,33 @@ def test_solve_with_memory_across_executed_steps(tmp_path: Path, capsys) -> None
     assert main(["solve", str(after), goal, "--model", "oracle", "--executed", str(plan)]) == 2
 
 
+def test_solve_forgets_the_object_of_a_step_that_failed(tmp_path: Path, capsys) -> None:
+    """--failed: the object of a failed step, out of view, is not believed at its target."""
+    memory, plan = tmp_path / "memory.npz", tmp_path / "plan.json"
+    scene, goal = str(EXAMPLE / "scene.npz"), str(EXAMPLE / "goal.g")
+    common = ["--model", "oracle", "--memory", str(memory)]
+    assert main(["solve", scene, goal, *common, "--out", str(plan)]) == 0
+    after = tmp_path / "after.npz"
+    assert main(["execute", scene, f"{plan}:1", "--out", str(after)]) == 0
+    capsys.readouterr()
+    kept = memory.read_bytes()
+    failed = ["solve", str(after), goal, *common, "--executed", f"{plan}:1", "--failed"]
+    assert main([*failed, "red_box"]) == 2  # out of view: where it went is unknown
+    err = capsys.readouterr().err
+    assert "names red_box, whose executed step failed" in err and "Traceback" not in err
+    assert memory.read_bytes() == kept
+    assert main([*failed, "blue_box"]) == 2
+    assert "--failed names blue_box, which no executed step" in capsys.readouterr().err
+    assert main(["solve", str(after), goal, *common, "--failed", "red_box"]) == 2
+    assert "it needs --executed" in capsys.readouterr().err
+    # The grasp failed and red_box stayed in view: it is planned with where it is seen.
+    again = tmp_path / "again.json"
+    retry = ["solve", scene, goal, *common, "--executed", f"{plan}:1", "--failed", "red_box"]
+    assert main([*retry, "--out", str(again)]) == 0
+    assert json.loads(again.read_text())["steps"][0]["object"] == "red_box"
+    assert load_memory(memory).unobserved() == ()
+
+
 def test_closed_loop_budgets_and_open_loop_mode(capsys) -> None:
     scene, goal = str(EXAMPLE / "scene.npz"), str(EXAMPLE / "goal.g")
     oracle = ["--model", "oracle"]

@@ -25,7 +25,7 @@ from neurosym.memory import (
     save_memory,
 )
 from neurosym.outputs import check_outputs
-from neurosym.plan import Plan, load_plan, plan_file, save_plan
+from neurosym.plan import Plan, PlanStep, load_plan, plan_file, save_plan
 from neurosym.planner.budget import (
     DEPTH_SLACK,
     MIN_DEPTH,
@@ -121,6 +121,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="PLAN.json[:STEPS]: the steps executed since the memory's last observation, whose "
         "predicted motion moves the objects out of view (needs --memory)",
     )
+    p.add_argument(
+        "--failed",
+        metavar="OBJECT[,OBJECT...]",
+        help="objects of --executed steps that failed (fell, stuck on the way): the memory "
+        "does not move them to the step's target, and forgets those the view does not show",
+    )
     p.add_argument("--execute", action="store_true", help="run the plan in the simulator")
     p.add_argument("--verbose", action="store_true", help="print planning statistics")
     p.add_argument(
@@ -176,21 +182,43 @@ def remember(
     memory = load_memory(args.memory) if os.path.exists(args.memory) else ObjectMemory()
     known = tuple(dict.fromkeys((*memory.entries, *scene.names)))  # what a step may name
     executed = load_plan(args.executed, domain, known).steps if args.executed else ()
+    failed = failed_objects(args.failed, executed, args.executed)
     if memory.already_took_in(executed, scene):
         print(f"{args.memory}: already holds this observation; not applied again", file=sys.stderr)
     else:
         motion = predicted_motion(successor, memory.belief(), executed, domain)
-        memory.update(executed, motion, scene)
+        memory.update(executed, motion, scene, failed=failed)
     augmented = memory.augment(scene)
     movable = movability(augmented, successor)
-    require_seen(load_goal(args.goal, augmented, domain, movable=movable), memory)
+    require_seen(load_goal(args.goal, augmented, domain, movable=movable), memory, failed)
     return memory, observed_only(augmented)
+
+
+def failed_objects(
+    names: str | None, executed: tuple[PlanStep, ...], source: str | None
+) -> tuple[str, ...]:
+    """``--failed``'s object names, each the object of an executed step."""
+    if not names:
+        return ()
+    failed = tuple(n.strip() for n in names.split(",") if n.strip())
+    moved = list(dict.fromkeys(step.object for step in executed))
+    stray = [n for n in failed if n not in moved]
+    if stray:
+        steps = f"its steps move {', '.join(moved)}" if moved else "it has no steps"
+        raise NeurosymError(
+            f"--failed names {', '.join(stray)}, which no executed step of {source} moves; "
+            f"{steps}."
+        )
+    return failed
 
 
 def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, Solution]:
     """The Python API's pipeline (:class:`neurosym.api.Planner`) with the memory file around it."""
     if args.executed and not args.memory:
         raise NeurosymError("--executed says how remembered objects moved; it needs --memory.")
+    if args.failed and not args.executed:
+        raise NeurosymError("--failed names objects of --executed steps that failed; it needs "
+                            "--executed.")  # fmt: skip
     scene, thinned = limit_points(load_scene(args.scene))  # reported before the model loads
     if thinned:
         print(thinned, file=sys.stderr)
