@@ -36,7 +36,10 @@ A top the camera sees edge-on (under :data:`MIN_ELEVATION`, or from below)
 shows its front edge and nothing behind it; its surface is then the cells of
 the hull of all its points (legs and edges mark a turned desk's corners,
 which its box does not) that lie behind a seen edge: a notch in the front
-shows no edge, and nothing says the top is there.  Such a hull is a guess past the
+shows no edge, and nothing says the top is there.  Through a cut-out such a
+camera sees the far rim's face a few millimetres under the top: the rays there
+ran under the top's height where the top would have stopped them, and the
+cells they crossed are open (:func:`_seen_under`).  Such a hull is a guess past the
 edge (a cut-out in the middle of a desk seen level with its top shows nothing), so
 placements aim at the cells within :data:`AIM_REACH` of the seen edge, behind it from
 the camera, where any lies there (in front of an edge seen in the middle of the top may
@@ -99,6 +102,21 @@ MIN_ELEVATION = np.radians(5.0)
 CAMERA_KEY = "camera_to_world"
 #: On a top seen edge-on, placements aim this close (metres) to its seen edge.
 AIM_REACH = 0.08
+#: A ray to an observed point that runs between these depths (metres) under a top's height
+#: went where the top would be: a top is thicker than the deeper one (the simulator's are
+#: 1.5-4 cm), and the shallower one keeps the sensor's noise out.
+UNDER_TOP = (0.002, 0.01)
+#: Only a point this far (metres) under the top casts such a ray: the top's own points lie
+#: a few millimetres under its height (the sensor's noise, a slightly tilted board).
+UNDER_POINT = 0.006
+#: Rays (to distinct points) that must cross a cell so for it to be open.
+UNDER_RAYS = 2
+#: A cell holding the segment's points this close (metres) to its top keeps its surface.
+SEEN_TOP = 0.003
+#: Rays followed at once, and the most samples along one: a ray's stretch under the top is
+#: shorter than the ray, and 2.5 m of it still gets samples a centimetre apart (half the
+#: smallest cell).
+RAY_CHUNK, RAY_STEPS = 1024, 256
 
 
 @dataclass(frozen=True)
@@ -177,6 +195,7 @@ class Surfaces:
             if src.edge_on[i]:
                 self.top[i] = _hull_cells(pts, lo[i], hi[i], side)
                 self.top[i] &= _behind_an_edge(pts, lo[i], hi[i], side, src.eye)
+                self.top[i] &= ~_seen_under(src.scene.points, pts, lo[i], hi[i], side, src.eye)
                 self.aim[i] = _near_the_edge(pts, lo[i], hi[i], side, self.top[i], src.eye)
                 pts = pts[:0]  # its points are its front edge: each cell stands for its square
             else:
@@ -356,6 +375,57 @@ def _behind_an_edge(
     behind = edge.copy()
     behind[tuple(ij.T)] = _first_past(xy, ray, lo, cell, n, ~edge, ones) == 1.0
     return behind
+
+
+def _seen_under(
+    points: np.ndarray,
+    pts: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    cell: float,
+    eye: np.ndarray,
+) -> np.ndarray:
+    """(G, G) cells of a top seen edge-on that rays to observed points crossed just under it.
+
+    A camera level with a desk sees through a cut-out the far rim's face, or what lies
+    below: its ray passes under the top's height where the top would have stopped it.
+    Between :data:`UNDER_TOP` under the top the ray would be inside the top itself,
+    so a cell that :data:`UNDER_RAYS` such rays cross holds no top, unless it holds the
+    segment's own points at the top (``pts``).  ``points`` are the scene's.
+    """
+    n = _cells_along(lo, hi, cell)
+    grid = np.zeros((GRID_MAX, GRID_MAX), bool)
+    shallow, deep = hi[2] - UNDER_TOP[0], hi[2] - UNDER_TOP[1]
+    p = np.asarray(points, np.float64)
+    p = p[p[:, 2] < hi[2] - UNDER_POINT]
+    if eye[2] <= hi[2] or not len(p):
+        return grid
+    drop = eye[2] - p[:, 2]
+    start = (eye[2] - shallow) / drop
+    end = np.minimum(1.0, (eye[2] - deep) / drop)
+    a = eye[:2] + start[:, None] * (p[:, :2] - eye[:2])
+    b = eye[:2] + end[:, None] * (p[:, :2] - eye[:2])
+    box_lo, box_hi = lo[:2] - cell, hi[:2] + cell
+    near = np.all((np.maximum(a, b) >= box_lo) & (np.minimum(a, b) <= box_hi), axis=1)
+    a, b = a[near], b[near]
+    rays = np.zeros(GRID_MAX * GRID_MAX, np.int64)  # per cell, the rays that crossed it
+    for part in np.array_split(np.arange(len(a)), max(1, -(-len(a) // RAY_CHUNK))):
+        if not len(part):
+            continue
+        span = float(np.max(np.linalg.norm(b[part] - a[part], axis=1)))
+        f = np.linspace(0.0, 1.0, min(RAY_STEPS, int(np.ceil(span / (cell / 2))) + 1))
+        xy = a[part, None] + f[None, :, None] * (b[part] - a[part])[:, None]  # (R, F, 2)
+        rel = xy - lo[:2]
+        inside = np.all((rel >= 0) & (rel < n * cell), axis=2)
+        ray, _ = np.nonzero(inside)
+        ij = np.floor(rel[inside] / cell).astype(int)
+        flat = np.unique(ray * GRID_MAX * GRID_MAX + ij[:, 0] * GRID_MAX + ij[:, 1])
+        np.add.at(rays, flat % (GRID_MAX * GRID_MAX), 1)
+    crossed = np.flatnonzero(rays >= UNDER_RAYS)
+    grid[crossed // GRID_MAX, crossed % GRID_MAX] = True
+    seen = pts[pts[:, 2] >= hi[2] - SEEN_TOP]
+    grid[tuple(_cell_of(seen[:, :2] - lo[:2], cell, n).T)] = False
+    return grid
 
 
 def _edge_cells(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float) -> np.ndarray:

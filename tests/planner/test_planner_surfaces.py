@@ -361,3 +361,26 @@ def test_a_top_seen_edge_on_carries_only_behind_an_edge_it_shows():
     assert judge(level, 0.0, 0.38) == "no_surface"  # in the notch: no edge before it
     assert judge(level, 0.0, 0.7) == ""  # behind the notch's back edge
     assert judge(level, 0.3, 0.7) == ""  # behind the front edge
+
+
+def test_a_cut_out_seen_level_with_the_top_is_open_where_rays_passed_under_it():
+    # 3 degrees above the top the camera sees the front edge and, through a cut-out
+    # (x -0.1..0.1, y 0.45-0.60), its far rim's face a few millimetres under the top: on
+    # the way there the rays ran where the top would be, so the top is not there.
+    eye = (0.0, -0.6, TOP + 0.06)
+    edge = grid(-0.4, 0.4, 0.3, 0.33, TOP)
+    rim = grid(-0.1, 0.1, 0.6, 0.62, TOP)
+    face = np.concatenate([np.column_stack([rim[:, 0], np.full(len(rim), 0.6),
+                                            np.full(len(rim), TOP - d)])
+                           for d in (0.005, 0.007)])  # fmt: skip
+    table = np.concatenate([edge, rim, face, legs(-0.4, 0.4, 0.3, 0.9)])
+    box = ("object", "box", cube(BOX_LO, BOX_HI))
+    seen = scene({"table": ("environment", "support", table), "box": box}, eye=eye)
+    assert Surfaces.of(seen).source.edge_on[0]
+    assert judge(seen, 0.0, 0.56) == "no_surface"  # where the rays to the face passed under
+    assert judge(seen, 0.3, 0.56) == ""  # beside the cut-out: no ray passed under the top
+    assert judge(seen, 0.0, 0.7) == ""  # behind the far rim
+    # Without the face under the top nothing shows the cut-out: the hull carries there.
+    blind = scene({"table": ("environment", "support", np.concatenate([edge, rim,
+                   legs(-0.4, 0.4, 0.3, 0.9)])), "box": box}, eye=eye)  # fmt: skip
+    assert judge(blind, 0.0, 0.56) == ""
