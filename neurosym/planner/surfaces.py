@@ -113,6 +113,9 @@ UNDER_POINT = 0.006
 UNDER_RAYS = 2
 #: A cell holding the segment's points this close (metres) to its top keeps its surface.
 SEEN_TOP = 0.003
+#: Points of the top that must lie that close to its height for the rays to count: a
+#: height above the surface (a noisy top seen at 4 degrees) puts what stands on it under.
+TOP_SEEN = 20
 #: Rays followed at once, and the most samples along one: a ray's stretch under the top is
 #: shorter than the ray, and 2.5 m of it still gets samples a centimetre apart (half the
 #: smallest cell).
@@ -398,7 +401,7 @@ def _seen_under(
     shallow, deep = hi[2] - UNDER_TOP[0], hi[2] - UNDER_TOP[1]
     p = np.asarray(points, np.float64)
     p = p[p[:, 2] < hi[2] - UNDER_POINT]
-    if eye[2] <= hi[2] or not len(p):
+    if eye[2] <= hi[2] or not len(p) or np.sum(pts[:, 2] >= hi[2] - SEEN_TOP) < TOP_SEEN:
         return grid
     drop = eye[2] - p[:, 2]
     start = (eye[2] - shallow) / drop

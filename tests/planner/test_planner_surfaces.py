@@ -384,3 +384,21 @@ def test_a_cut_out_seen_level_with_the_top_is_open_where_rays_passed_under_it():
     blind = scene({"table": ("environment", "support", np.concatenate([edge, rim,
                    legs(-0.4, 0.4, 0.3, 0.9)])), "box": box}, eye=eye)  # fmt: skip
     assert judge(blind, 0.0, 0.56) == ""
+
+
+def test_rays_under_a_top_whose_height_is_not_seen_open_nothing():
+    # Five flying pixels 1 cm over a desk seen level set its height (top_height), so the
+    # desk's own points and the bottom of a crate standing on it lie under that height:
+    # the rays to them say nothing about where the top is.
+    eye = (0.0, -0.6, TOP + 0.06)
+    edge = grid(-0.4, 0.4, 0.3, 0.33, TOP)
+    flying = np.column_stack([np.linspace(-0.3, 0.3, 5), np.full(5, 0.31), np.full(5, TOP + 0.01)])
+    table = np.concatenate([edge, flying, legs(-0.4, 0.4, 0.3, 0.9)])
+    parts = {
+        "table": ("environment", "support", table),
+        "crate": ("object", "box", cube((0.2, 0.7, TOP), (0.4, 0.75, TOP + 0.04), step=0.005)),
+        "box": ("object", "box", cube(BOX_LO, BOX_HI)),
+    }
+    seen = scene(parts, eye=eye)
+    assert seen.boxes().hi[0, 2] == pytest.approx(TOP + 0.01, abs=1e-6)
+    assert judge(seen, 0.3, 0.62, TOP + 0.01) == ""  # in front of the crate, on the desk
