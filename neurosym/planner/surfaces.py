@@ -399,9 +399,10 @@ def _seen_under(
     n = _cells_along(lo, hi, cell)
     grid = np.zeros((GRID_MAX, GRID_MAX), bool)
     shallow, deep = hi[2] - UNDER_TOP[0], hi[2] - UNDER_TOP[1]
+    seen = pts[pts[:, 2] >= hi[2] - SEEN_TOP]
     p = np.asarray(points, np.float64)
     p = p[p[:, 2] < hi[2] - UNDER_POINT]
-    if eye[2] <= hi[2] or not len(p) or np.sum(pts[:, 2] >= hi[2] - SEEN_TOP) < TOP_SEEN:
+    if eye[2] <= hi[2] or not len(p) or len(seen) < TOP_SEEN:
         return grid
     drop = eye[2] - p[:, 2]
     start = (eye[2] - shallow) / drop
@@ -411,10 +412,10 @@ def _seen_under(
     box_lo, box_hi = lo[:2] - cell, hi[:2] + cell
     near = np.all((np.maximum(a, b) >= box_lo) & (np.minimum(a, b) <= box_hi), axis=1)
     a, b = a[near], b[near]
+    if not len(a):
+        return grid
     rays = np.zeros(GRID_MAX * GRID_MAX, np.int64)  # per cell, the rays that crossed it
-    for part in np.array_split(np.arange(len(a)), max(1, -(-len(a) // RAY_CHUNK))):
-        if not len(part):
-            continue
+    for part in np.array_split(np.arange(len(a)), -(-len(a) // RAY_CHUNK)):
         span = float(np.max(np.linalg.norm(b[part] - a[part], axis=1)))
         f = np.linspace(0.0, 1.0, min(RAY_STEPS, int(np.ceil(span / (cell / 2))) + 1))
         xy = a[part, None] + f[None, :, None] * (b[part] - a[part])[:, None]  # (R, F, 2)
@@ -426,7 +427,6 @@ def _seen_under(
         np.add.at(rays, flat % (GRID_MAX * GRID_MAX), 1)
     crossed = np.flatnonzero(rays >= UNDER_RAYS)
     grid[crossed // GRID_MAX, crossed % GRID_MAX] = True
-    seen = pts[pts[:, 2] >= hi[2] - SEEN_TOP]
     grid[tuple(_cell_of(seen[:, :2] - lo[:2], cell, n).T)] = False
     return grid
 
