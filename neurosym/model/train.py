@@ -439,9 +439,11 @@ def train(
         return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * done))
 
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, schedule)
+    # What made the data, not where it lay: a shipped config names no folder of the
+    # machine that trained it, and the same collection settings collect the same bytes.
     training_record = {
-        "data": str(Path(data_dir).resolve()),
-        "manifest_seed": manifest.raw.get("seed"),
+        "data": Path(data_dir).resolve().name,
+        "collection": manifest.raw.get("settings"),
         "episodes_train": len(train_idx),
         "episodes_val": len(val_idx),
         "windows_train": len(train_set),

@@ -122,7 +122,7 @@ def make_dataset(
         "P": points,
         "K": k,
         "episodes": episodes,
-        "seed": seed,
+        "settings": {"envs": ["table"], "episodes": episodes, "steps": k, "seed": seed},
         "param_bounds": {
             "pick_place": {"low": [-0.5, 0.2, 0.0], "high": [0.5, 1.0, 0.6]},
             "push": {"low": [-0.1, -0.1], "high": [0.1, 0.1]},

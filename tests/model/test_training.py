@@ -64,6 +64,9 @@ def test_train_writes_checkpoint_log_curves_and_metrics(
     assert set(metrics["evaluation"]["groups"]) >= {"all", "objects:heldout"}
     record = json.loads((run / "config.json").read_text())
     assert record["training"]["episodes_val"] == 1
+    manifest = json.loads((dataset_dir / "manifest.json").read_text())
+    assert record["training"]["data"] == dataset_dir.name  # no path of this machine
+    assert record["training"]["collection"] == manifest["settings"]
     assert record["model"]["param_high"]["push"] == [0.1, 0.1]  # manifest's param_bounds
     assert record["model"]["support_skills"] == ["pick_place"]
     model = load_model(run, expected_relations=tuple(record["relations"]))
