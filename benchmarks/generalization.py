@@ -26,7 +26,7 @@ folder that already holds a split's data is reused.  Also times one noisy observ
 at 320x240 and at 640x480 (the camera ranges' extremes) to show what larger images cost
 a collection.
 
-    .venv/bin/python benchmarks/generalization.py [--episodes 100] [--steps 3]
+    .venv/bin/python benchmarks/generalization.py [--episodes 400] [--steps 3]
         [--workers 2] [--heldout-family proc_desk] [--out data/generalization-train]
         [--compare NAME=DIR ...]
 """
@@ -137,6 +137,8 @@ def summary(metrics: dict, group: str = "all") -> dict:
     }
     row["f1_t0"] = steps["0"]["f1"]
     row["pairs_t0"] = steps["0"]["pairs"]
+    confusion = steps["0"]["confusion"]
+    row["positives_t0"] = {r: c["tp"] + c["fn"] for r, c in confusion.items()}
     return row
 
 
@@ -146,7 +148,7 @@ def cell(v: float | None) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--episodes", type=int, default=400)
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--heldout-family", default="proc_desk")
@@ -214,6 +216,12 @@ def main() -> None:
         for name in models:
             f1 = entry[name]["f1_t0"]
             print(f"| {split} | {name} | " + " | ".join(cell(f1[r]) for r in RELATIONS) + " |")
+    print("\n| split | pairs at t | " + " | ".join(f"{r} positives" for r in RELATIONS) + " |")
+    print("| --- | --- | " + " | ".join("---" for _ in RELATIONS) + " |")
+    for split, entry in results["splits"].items():
+        first = entry[next(iter(models))]
+        counts = " | ".join(str(first["positives_t0"][r]) for r in RELATIONS)
+        print(f"| {split} | {first['pairs_t0']} | {counts} |")
 
 
 if __name__ == "__main__":
