@@ -1,7 +1,8 @@
 """Whether a pick-and-place or a push can work, judged on segment boxes.
 
 Both successors predict what a skill does, but physics decides whether it is
-done at all: a carried object must fit where it is put (and through the
+done at all: a carried object must get out from under a shelf layer without
+shoving what stands in front of it, must fit where it is put (and through the
 slide-in corridor under a shelf layer), must be released close to where it
 comes to rest, and must come to rest with its centre over what carries it; a
 pushed object needs room for the pusher behind it, a free way, and must stay
@@ -205,6 +206,7 @@ REASONS: tuple[str, ...] = (
     "",
     "occupied",  # the object's box would overlap another's
     "corridor",  # the slide-in path under an overhead part is blocked
+    "slide_out",  # the way out from under an overhead part would shove another object
     "drop",  # released too far above where it comes to rest
     "overhang",  # its centre would not be over what carries it
     "no_surface",  # no seen surface carries it there (a gap, a cut-out, a recess)
@@ -244,22 +246,16 @@ def _first_failure(*failures: tuple[str, np.ndarray]) -> np.ndarray:
     return reason
 
 
-def corridor_blocked_batch(
-    lo: np.ndarray,
-    hi: np.ndarray,
-    o: np.ndarray,
-    walls: np.ndarray | None,
-    free: FreeSpace | None = None,
-) -> np.ndarray:
-    """(B,) ``o``, already at its spot, cannot slide in under what is right above it.
+def _corridor(
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, free: FreeSpace | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where ``o``, at its box, slides under what is right above it: (B,) covered, (B,)
+    reachable, and the corridor's corners (B, 1, 3) from in front of the overhead part
+    to the box.
 
-    Where something is right above the spot (a shelf layer, a cabinet top) the
-    skill slides the object in from the robot's side at the target height;
-    objects' boxes block that corridor, and so do furniture's points (its
-    boxes, a shelf frame's say, enclose the corridor without touching it).
-    What is above is read from the boxes and, where ``free`` has the
-    furniture's points, from those: a cabinet's top lies over the drawers
-    inside it, although the cabinet's box reaches the floor.
+    What is above is read from the boxes and, where ``free`` has the furniture's
+    points, from those: a cabinet's top lies over the drawers inside it, although
+    the cabinet's box reaches the floor.
     """
     rows = np.arange(len(o))
     size = hi[rows, o] - lo[rows, o]
@@ -280,13 +276,65 @@ def corridor_blocked_batch(
     start = np.where(np.isfinite(front), front, lo_o[:, 1]) - ENTRY_MARGIN
     c_lo = np.stack([lo_o[:, 0], np.minimum(start, lo_o[:, 1]), lo_o[:, 2]], axis=1)[:, None]
     c_hi = np.stack([hi_o[:, 0], hi_o[:, 1], hi_o[:, 2] - HEADROOM], axis=1)[:, None]
+    return covered, reachable, c_lo, c_hi
+
+
+def _objects_in(
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, walls: np.ndarray | None,
+    c_lo: np.ndarray, c_hi: np.ndarray, clearance: float,
+) -> np.ndarray:  # fmt: skip
+    """(B,) another object's box comes within ``clearance`` sideways of the corridor
+    (c_lo, c_hi) of ``o`` (a negative clearance: overlaps it by more than that)."""
+    others = others_mask(lo, o)
     objects = others if walls is None else others & ~walls[None]
     gap = np.minimum(c_hi, hi) - np.maximum(lo, c_lo)
-    blocked = np.all(gap[..., :2] > -OBJECT_CLEARANCE, -1) & (gap[..., 2] > COLLISION_SLACK)
-    blocked = np.any(blocked & objects, axis=1) | ~reachable
+    meets = np.all(gap[..., :2] > -clearance, -1) & (gap[..., 2] > COLLISION_SLACK)
+    return np.any(meets & objects, axis=1)
+
+
+def corridor_blocked_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    walls: np.ndarray | None,
+    free: FreeSpace | None = None,
+) -> np.ndarray:
+    """(B,) ``o``, already at its spot, cannot slide in under what is right above it.
+
+    Where something is right above the spot (a shelf layer, a cabinet top) the
+    skill slides the object in from the robot's side at the target height;
+    objects' boxes block that corridor, and so do furniture's points (its
+    boxes, a shelf frame's say, enclose the corridor without touching it).
+    """
+    covered, reachable, c_lo, c_hi = _corridor(lo, hi, o, free)
+    blocked = _objects_in(lo, hi, o, walls, c_lo, c_hi, OBJECT_CLEARANCE) | ~reachable
     if free is not None:
         blocked |= free.blocked(c_lo[:, 0], c_hi[:, 0])
     return blocked & covered
+
+
+def slide_out_blocked_batch(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    walls: np.ndarray | None,
+    free: FreeSpace | None = None,
+) -> np.ndarray:
+    """(B,) picking ``o`` from under what is right above it would shove another object.
+
+    The skill first slides such an object toward the robot, a centimetre up,
+    until it is clear of the part above: an object standing in front of it on
+    that way is pushed ahead of it, off the front of a board or a shelf layer.
+    What stands beside it is not, so only boxes that overlap the way in front
+    count, with no clearance (a centimetre's, as a placement keeps, turned
+    neighbours a few millimetres aside into blockers and solved tasks into "no
+    plan").  Furniture's points do not count either: they read a way as
+    blocked where the skill gets out (tried in session 9).
+    """
+    covered, _, c_lo, c_hi = _corridor(lo, hi, o, free)
+    c_hi = c_hi.copy()
+    c_hi[:, 0, 1] = lo[np.arange(len(o)), o, 1]  # the way in front of the object
+    return covered & _objects_in(lo, hi, o, walls, c_lo, c_hi, -COLLISION_SLACK)
 
 
 def _clear_of_points_above(free: FreeSpace, lo_o: np.ndarray, hi_o: np.ndarray) -> np.ndarray:
@@ -376,6 +424,7 @@ def place_batch(
     if free is not None:
         occupied |= free.blocked(spot_lo[rows, o], spot_hi[rows, o])
     reason = _first_failure(
+        ("slide_out", slide_out_blocked_batch(lo, hi, o, hosts.walls, free)),
         ("occupied", occupied),
         ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls, free)),
         ("drop", z - bottom > DROP_LIMIT),

@@ -18,7 +18,15 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from placekit import balanced, collides, place, placement_free, push_to, settle
+from placekit import (
+    balanced,
+    collides,
+    place,
+    place_reason,
+    placement_free,
+    push_to,
+    settle,
+)
 from plankit import make_scene
 
 from neurosym.lang.domain import default_domain
@@ -323,6 +331,35 @@ def test_slide_in_corridor_under_a_layer_must_be_free():
     lo2, hi2 = boxes(layer, blocker)
     walls2 = np.append(walls, False)
     assert not placement_free(lo2, hi2, B, -0.2, 0.82, TABLE_TOP, walls2)
+
+
+def test_picking_from_under_a_layer_may_not_shove_an_object_in_front():
+    # b stands under a layer; the skill slides it out toward the robot (-y) before it
+    # lifts it, so a cube in front of it on that way would be pushed ahead of it.
+    layer = ((-0.4, 0.6, TABLE_TOP + 0.1), (0.4, 0.9, TABLE_TOP + 0.12))
+
+    def hosts(*objects: bool) -> Hosts:
+        extra = [False] * len(objects)
+        return Hosts(
+            walls=np.array([True, True, False, False, True, *objects]),
+            hosts=np.array([False, True, False, False, False, *extra]),
+            open_tops=np.array([False, True, False, False, False, *extra]),
+        )
+
+    lo, hi = boxes(layer)
+    assert place_reason(lo, hi, B, -0.3, 0.4, TABLE_TOP, hosts()) == ""
+    lo, hi = boxes(layer, cube_at(-0.05, 0.55, TABLE_TOP, 0.03))
+    assert place_reason(lo, hi, B, -0.3, 0.4, TABLE_TOP, hosts(False)) == "slide_out"
+    # Beside that way, 5 mm clear of b's footprint, the cube is not shoved (a placement
+    # would keep a centimetre from it), nor is a cube beside b itself.
+    lo, hi = boxes(layer, cube_at(-0.01, 0.55, TABLE_TOP, 0.03))
+    assert place_reason(lo, hi, B, -0.3, 0.4, TABLE_TOP, hosts(False)) == ""
+    lo, hi = boxes(layer, cube_at(-0.01, 0.69, TABLE_TOP, 0.03))
+    assert place_reason(lo, hi, B, -0.3, 0.4, TABLE_TOP, hosts(False)) == ""
+    # A layer behind b, none above it: b is lifted straight up, and the cube stays.
+    behind = ((-0.4, 0.75, TABLE_TOP + 0.1), (0.4, 0.9, TABLE_TOP + 0.12))
+    lo, hi = boxes(behind, cube_at(-0.05, 0.55, TABLE_TOP, 0.03))
+    assert place_reason(lo, hi, B, -0.3, 0.4, TABLE_TOP, hosts(False)) == ""
 
 
 # --------------------------------------------------------------------------- push_to
