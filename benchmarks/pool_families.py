@@ -21,7 +21,13 @@ from collections import defaultdict
 from pathlib import Path
 
 from neurosym.bench.evaluate import TaskResult
-from neurosym.bench.report import Rate, success_table, summarize, verdict_table
+from neurosym.bench.report import (
+    false_no_plan,
+    success_rate,
+    success_table,
+    summarize,
+    verdict_table,
+)
 from neurosym.errors import NeurosymError
 from neurosym.jsonfile import read_json
 
@@ -65,8 +71,8 @@ def main() -> None:
         rows = [r for r in open_loop if keep(r.k)]
         if not rows:
             continue
-        found = Rate(sum(r.success for r in rows if r.found), sum(r.found for r in rows))
-        false = Rate(sum(bool(r.partial_success) for r in rows if not r.found), len(rows))
+        found = success_rate([r for r in rows if r.found])
+        false = false_no_plan(rows)
         print(
             f"open loop, {name}: found plans that reached the goal {found.cell()} "
             f"({found.successes}/{found.n}); false no plan {false.successes}/{false.n} "

@@ -66,7 +66,8 @@ class Rate:
         return f"{self.rate:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def _rate(results: list[TaskResult]) -> Rate:
+def success_rate(results: list[TaskResult]) -> Rate:
+    """Of ``results``, those that reached the goal in physics."""
     return Rate(sum(r.success for r in results), len(results))
 
 
@@ -128,9 +129,9 @@ def summarize(label: str, results: list[TaskResult]) -> Summary:
     return Summary(
         label=label,
         config=results[0].config if results else {},
-        overall=_rate(results),
-        by_k={k: _rate([r for r in results if r.k == k]) for k in ks},
-        by_env={e: _rate([r for r in results if r.env == e]) for e in envs},
+        overall=success_rate(results),
+        by_k={k: success_rate([r for r in results if r.k == k]) for k in ks},
+        by_env={e: success_rate([r for r in results if r.env == e]) for e in envs},
         planning_median=_percentile(seconds, 50),
         planning_p90=_percentile(seconds, 90),
         evaluations_median=_percentile(evals, 50),
@@ -139,15 +140,15 @@ def summarize(label: str, results: list[TaskResult]) -> Summary:
         failed_predicates=dict(sorted(predicates.items())),
         skill_failures=sum(len(r.skill_failures) for r in results),
         errors={r.id: r.error for r in results if r.category == "error"},
-        found_by_k={k: _rate([r for r in results if r.k == k and r.found]) for k in ks},
-        false_no_plan_by_k={k: _false_no_plan([r for r in results if r.k == k]) for k in ks},
+        found_by_k={k: success_rate([r for r in results if r.k == k and r.found]) for k in ks},
+        false_no_plan_by_k={k: false_no_plan([r for r in results if r.k == k]) for k in ks},
         planning_median_by_k={
             k: _percentile([r.planning_seconds for r in results if r.k == k], 50) for k in ks
         },
     )
 
 
-def _false_no_plan(results: list[TaskResult]) -> Rate:
+def false_no_plan(results: list[TaskResult]) -> Rate:
     """Of all tasks, those reported "no plan" whose best partial plan reached the goal."""
     return Rate(sum(bool(r.partial_success) for r in results if not r.found), len(results))
 
