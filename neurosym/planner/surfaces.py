@@ -28,18 +28,21 @@ surface; open ones are not surface:
 Hidden cells continue the surface only inside the convex hull of the
 segment's own points: a low camera's shadow behind an object runs on past a
 turned desk's far edge, still inside the desk's box.  With the camera's pose,
-what lies past the shadow decides too: walking away from the camera, it must
-end on seen surface, not on an open cell inside the hull (a can's shadow over
-an L-shaped desk's inner corner ends in the open corner, which the hull
-holds); a shadow that runs to an edge instead needs no open cell beside it.
+what lies past and beside the shadow decides too: walking away from the camera,
+it must end on seen surface (or run to an edge), not on an open cell inside the
+hull (a can's shadow over an L-shaped desk's inner corner ends in the open
+corner, which the hull holds), and it must have no open cell beside it, across
+the ray (a low camera's shadow over a cut-out ends on the cut-out's far rim, and
+the hole shows on both sides of it).
 A top the camera sees edge-on (under :data:`MIN_ELEVATION`, or from below)
 shows its front edge and nothing behind it; its surface is then the cells of
 the hull of all its points (legs and edges mark a turned desk's corners,
 which its box does not) that lie behind a seen edge: a notch in the front
 shows no edge, and nothing says the top is there.  Through a cut-out such a
 camera sees the far rim's face a few millimetres under the top: the rays there
-ran under the top's height where the top would have stopped them, and the
-cells they crossed are open (:func:`_seen_under`).  Such a hull is a guess past the
+ran under the top's height where the top would have stopped them (or, from a camera
+below the top, rose through it), and the cells they crossed are open
+(:func:`_seen_under`).  Such a hull is a guess past the
 edge (a cut-out in the middle of a desk seen level with its top shows nothing), so
 placements aim at the cells within :data:`AIM_REACH` of the seen edge, behind it from
 the camera, where any lies there (in front of an edge seen in the middle of the top may
@@ -200,7 +203,6 @@ class Surfaces:
                 self.top[i] &= _behind_an_edge(pts, lo[i], hi[i], side, src.eye)
                 self.top[i] &= ~_seen_under(src.scene.points, pts, lo[i], hi[i], side, src.eye)
                 self.aim[i] = _near_the_edge(pts, lo[i], hi[i], side, self.top[i], src.eye)
-                pts = pts[:0]  # its points are its front edge: each cell stands for its square
             else:
                 on = src.movable | (np.abs(lo[:, 2] - hi[i, 2]) < STANDS_ON)
                 on[i] = False
@@ -392,21 +394,26 @@ def _seen_under(
 
     A camera level with a desk sees through a cut-out the far rim's face, or what lies
     below: its ray passes under the top's height where the top would have stopped it.
-    Between :data:`UNDER_TOP` under the top the ray would be inside the top itself,
-    so a cell that :data:`UNDER_RAYS` such rays cross holds no top, unless it holds the
-    segment's own points at the top (``pts``).  ``points`` are the scene's.
+    A camera below the top sees the rim's face from under it: its ray rises through
+    the top's height on the way.  Between :data:`UNDER_TOP` under the top the ray
+    would be inside the top itself, so a cell that :data:`UNDER_RAYS` such rays cross
+    holds no top, unless it holds the segment's own points at the top (``pts``).
+    ``points`` are the scene's.
     """
     n = _cells_along(lo, hi, cell)
     grid = np.zeros((GRID_MAX, GRID_MAX), bool)
     shallow, deep = hi[2] - UNDER_TOP[0], hi[2] - UNDER_TOP[1]
     seen = pts[pts[:, 2] >= hi[2] - SEEN_TOP]
     p = np.asarray(points, np.float64)
-    p = p[p[:, 2] < hi[2] - UNDER_POINT]
-    if eye[2] <= hi[2] or not len(p) or len(seen) < TOP_SEEN:
+    if eye[2] > hi[2]:
+        p = p[p[:, 2] < hi[2] - UNDER_POINT]
+    if not len(p) or len(seen) < TOP_SEEN:
         return grid
-    drop = eye[2] - p[:, 2]
-    start = (eye[2] - shallow) / drop
-    end = np.minimum(1.0, (eye[2] - deep) / drop)
+    rise = p[:, 2] - eye[2]
+    p, rise = p[rise != 0.0], rise[rise != 0.0]
+    level = np.stack([(shallow - eye[2]) / rise, (deep - eye[2]) / rise])  # along each ray
+    start, end = np.clip(level.min(axis=0), 0.0, 1.0), np.clip(level.max(axis=0), 0.0, 1.0)
+    p, start, end = p[start < end], start[start < end], end[start < end]
     a = eye[:2] + start[:, None] * (p[:, :2] - eye[:2])
     b = eye[:2] + end[:, None] * (p[:, :2] - eye[:2])
     box_lo, box_hi = lo[:2] - cell, hi[:2] + cell
@@ -558,7 +565,8 @@ def _surface_goes_on(
     shade: np.ndarray,
     inside: np.ndarray,
 ) -> np.ndarray:
-    """(M,) the surface goes on under the hidden cells at ``xy``, by what lies past their shadow.
+    """(M,) the surface goes on under the hidden cells at ``xy``, by what lies past and
+    beside their shadow.
 
     ``shade`` (G, G) is the shadow (hidden cells), ``inside`` (G, G) the cells
     inside the segment's hull.  Walking away from the camera, the shadow ends
@@ -567,10 +575,12 @@ def _surface_goes_on(
     L-shaped desk behind a can, which the camera cannot see is empty.  Where
     it runs to an edge instead (past the hull, or into the box's outermost
     cells, which the top covers only in part: a can at a table's back edge),
-    what lies on both sides of it, across the ray, decides: an
-    open cell inside the hull on either side rules the surface out, seen top
-    or another edge does not.  An open patch of fewer than :data:`OPEN_AREA`
-    cells (with its neighbours) is a hole in the shadow, walked through.
+    nothing past it says more.  Either way what lies on both sides of it,
+    across the ray, decides too: an open cell inside the hull on either side
+    rules the surface out, seen top or another edge does not.  A low camera's
+    shadow over a cut-out ends on the cut-out's far rim, and the hole shows
+    beside it.  An open patch of fewer than :data:`OPEN_AREA` cells (with its
+    neighbours) is a hole in the shadow, walked through.
     """
     ends = np.where(inside, top.astype(float), np.nan)
     border = np.ones(tuple(n), bool)
@@ -584,11 +594,10 @@ def _surface_goes_on(
     shade = shade | (gap & (near < OPEN_AREA))  # a hole or two in a shadow is no gap
     ray = _unit(xy - eye[:2])
     lands = _first_past(xy, ray, corner, cell, n, shade, ends)
-    edge = np.isnan(lands)
-    across = np.column_stack([-ray[edge, 1], ray[edge, 0]])
-    sides = [_first_past(xy[edge], d, corner, cell, n, shade, ends) for d in (across, -across)]
-    lands[edge] = (sides[0] != 0.0) & (sides[1] != 0.0)
-    return lands == 1.0
+    across = np.column_stack([-ray[:, 1], ray[:, 0]])
+    sides = [_first_past(xy, d, corner, cell, n, shade, ends) for d in (across, -across)]
+    flanked = (sides[0] == 0.0) | (sides[1] == 0.0)
+    return ((lands == 1.0) | np.isnan(lands)) & ~flanked
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -106,6 +106,24 @@ def test_a_shadow_over_an_l_shaped_tops_missing_corner_is_no_surface():
     assert judge(s, *arm) == ""  # the shadow on the arm ends on seen top: it carries
 
 
+def test_a_shadow_over_a_cut_out_is_no_surface_though_it_ends_on_the_far_rim():
+    # A low crate in front of a cut-out (x -0.12..0.12, y 0.52-0.64), seen from a low
+    # camera: its shadow covers the middle of the cut-out and ends on the top behind it,
+    # but the cut-out shows open beside the shadow, so nothing says the top is there.
+    eye = np.array([0.0, -0.6, 0.6])
+    crate_lo, crate_hi = np.array([-0.03, 0.45, TOP]), np.array([0.03, 0.48, TOP + 0.04])
+    hole = lambda x, y: (np.abs(x) < 0.12) & (y > 0.52) & (y < 0.64)  # noqa: E731
+    rest = legs(-0.4, 0.4, 0.3, 0.9)
+    cut = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
+    s, seen = behind_a_crate("desk", cut, rest, eye, crate_lo, crate_hi)
+    inside, behind = (0.0, 0.58), (0.0, 0.7)
+    assert not seen(np.array([[*inside, TOP], [*behind, TOP]])).any()  # both in the shadow
+    assert judge(s, *inside) == "no_surface"
+    assert judge(s, *behind) == ""  # behind the cut-out the shadow carries
+    whole, _ = behind_a_crate("desk", grid(-0.4, 0.4, 0.3, 0.9, TOP), rest, eye, crate_lo, crate_hi)
+    assert judge(whole, *inside) == ""  # without the hole beside it the shadow carries
+
+
 def test_a_cut_out_is_no_surface():
     hole = lambda x, y: (np.abs(x) < 0.1) & (np.abs(y - 0.6) < 0.1)  # noqa: E731
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
@@ -363,6 +381,22 @@ def test_a_top_seen_edge_on_carries_only_behind_an_edge_it_shows():
     assert judge(level, 0.3, 0.7) == ""  # behind the front edge
 
 
+def test_a_top_seen_edge_on_keeps_the_edges_its_points_show():
+    # Under 5 degrees a camera still sees some of a top's points: where they show a notch's
+    # side (x = 0.13) running through a cell, an object's centre must be 1 cm inside it,
+    # as on a top seen from above, not anywhere in the cell.
+    notch = lambda x, y: (np.abs(x) < 0.13) & (y < 0.5)  # noqa: E731
+    top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~notch(x, y))
+    parts = {
+        "desk": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
+        "box": ("object", "box", cube((-0.3, 0.6, TOP), (-0.26, 0.64, TOP + 0.04))),
+    }
+    low = scene(parts, eye=(0.3, -0.6, TOP + 0.08))
+    assert Surfaces.of(low).source.edge_on[0]
+    assert judge(low, 0.13, 0.35) == "no_surface"  # on the notch's side: half over the notch
+    assert judge(low, 0.145, 0.35) == ""  # 1.5 cm inside it
+
+
 def test_a_cut_out_seen_level_with_the_top_is_open_where_rays_passed_under_it():
     # 3 degrees above the top the camera sees the front edge and, through a cut-out
     # (x -0.1..0.1, y 0.45-0.60), its far rim's face a few millimetres under the top: on
@@ -384,6 +418,25 @@ def test_a_cut_out_seen_level_with_the_top_is_open_where_rays_passed_under_it():
     blind = scene({"table": ("environment", "support", np.concatenate([edge, rim,
                    legs(-0.4, 0.4, 0.3, 0.9)])), "box": box}, eye=eye)  # fmt: skip
     assert judge(blind, 0.0, 0.56) == ""
+
+
+def test_a_cut_out_seen_from_under_the_top_is_open_where_rays_rose_through_it():
+    # 10 cm under the top the camera sees the top's front face and, through a cut-out,
+    # its far rim's face (x -0.1..0.1, y 0.6): the rays to the rim's upper part rose
+    # through the top's height in front of it, where the top would have stopped them.
+    def face(x0: float, x1: float, y: float, z0: float, z1: float) -> np.ndarray:
+        xs, zs = np.meshgrid(np.arange(x0, x1 + 1e-9, 0.01), np.arange(z0, z1 + 1e-9, 0.0025))
+        return np.column_stack([xs.ravel(), np.full(xs.size, y), zs.ravel()])
+
+    front = face(-0.4, 0.4, 0.3, TOP - 0.015, TOP)
+    rim = face(-0.1, 0.1, 0.6, TOP - 0.015, TOP - 0.0025)
+    table = np.concatenate([front, rim, legs(-0.4, 0.4, 0.3, 0.9)])
+    box = ("object", "box", cube((0.3, 0.2, 0.0), (0.34, 0.24, 0.04)))
+    s = scene({"table": ("environment", "support", table), "box": box}, eye=(0.0, -0.6, TOP - 0.1))
+    assert Surfaces.of(s).source.edge_on[0]
+    assert judge(s, 0.0, 0.55) == "no_surface"  # just in front of the rim: the rays rose there
+    assert judge(s, 0.3, 0.55) == ""  # beside the cut-out
+    assert judge(s, 0.0, 0.7) == ""  # behind the rim
 
 
 def test_rays_under_a_top_whose_height_is_not_seen_open_nothing():
