@@ -23,6 +23,13 @@ oracle alike:
 - **The margin.**  A lateral relation the boxes show by less than
   :data:`LATERAL_MARGIN` keeps at most :data:`neurosym.grounding.BELIEF`: it
   may hold, but the goal test does not count on it, nor on its negation.
+- **What carries a moved object.**  Where a skill put an object, the geometry
+  knows what it rests on or in: the skill released it on that segment's seen
+  surface, or lowered it in.  The relations between the two that the boxes
+  show (:data:`CARRIER_RELATIONS`) get at least :data:`RESTING_BELIEF`, until
+  a later step moves either of them.  A classifier reads a box just put on a
+  tray as 0.2 "on" the tray now and then, and the search, not believing what
+  its own plan did, ran out of budget ("no plan").
 """
 
 from __future__ import annotations
@@ -52,6 +59,10 @@ LATERAL_MARGIN = 0.02
 #: a few millimetres between boxes that touch, an object on a tray is centimetres above
 #: the table.
 CONTACT_GAP = 0.02
+#: The relations between a moved object and what it came to rest on or in.
+CARRIER_RELATIONS = ("above", "below", "contact", "inside")
+#: The least probability of such a relation that the boxes show.
+RESTING_BELIEF = 0.9
 
 
 class GeometricSuccessor:
@@ -66,6 +77,9 @@ class GeometricSuccessor:
         self.contact = domain.relations.index("contact") if "contact" in domain.relations else None
         self.lateral = tuple(r for r in domain.relations if r in LATERAL)
         self.lateral_index = [domain.relations.index(r) for r in self.lateral]
+        self.carrier_index = [
+            domain.relations.index(r) for r in CARRIER_RELATIONS if r in domain.relations
+        ]
         self.stats = SuccessorStats()
 
     def initial(self, scene: Scene) -> Prediction:
@@ -161,11 +175,13 @@ class GeometricSuccessor:
                 lo += shift
                 hi += shift
             valid = np.ones(len(actions), bool)
+            resting = parent.resting if parent.resting is None else parent.resting[rows].copy()
             if outcome is not None:
                 valid = outcome.works.copy()
                 i = np.flatnonzero(valid)
                 o = np.asarray(actions.target, int)[i]
                 lo[i, o], hi[i, o] = outcome.lo[i], outcome.hi[i]
+                resting = _rest(parent.resting_or_none()[rows], i, o, outcome.carrier[i])
             pred = Prediction(
                 out.states,
                 out.relations,
@@ -175,6 +191,7 @@ class GeometricSuccessor:
                 valid,
                 anchor=anchor,
                 scene=parent.scene,
+                resting=resting,
             )
             self._relate(pred)
             return pred
@@ -207,7 +224,29 @@ class GeometricSuccessor:
             marginal = holds[..., k] & ~sure
             capped = np.minimum(relations[..., k], BELIEF)
             relations[..., k] = np.where(marginal, capped, relations[..., k])
+        if pred.resting is not None and self.carrier_index:
+            b, o = np.nonzero(pred.resting >= 0)
+            c = pred.resting[b, o]
+            k = np.array(self.carrier_index)[None, :]
+            for a, d in ((o, c), (c, o)):  # both ways: "below" is the carrier's
+                at = (b[:, None], a[:, None], d[:, None], k)
+                relations[at] = np.where(holds[at], np.maximum(relations[at], RESTING_BELIEF),
+                                         relations[at])  # fmt: skip
         pred.relations = relations
+
+
+def _rest(resting: np.ndarray, rows: np.ndarray, o: np.ndarray, carrier: np.ndarray) -> np.ndarray:
+    """(B, S) what each object rests on after rows ``rows`` moved object ``o`` onto or into
+    ``carrier`` (-1 where not known).
+
+    What rested on the moved object may have gone with it or fallen: it is
+    forgotten.
+    """
+    resting = resting.copy()
+    moved = o[:, None]
+    resting[rows] = np.where(resting[rows] == moved, -1, resting[rows])
+    resting[rows, o] = carrier
+    return resting
 
 
 def _motion(change: np.ndarray, movable: np.ndarray) -> np.ndarray:

@@ -222,12 +222,14 @@ class Outcome:
     """Per row of a batch: whether the skill works, why not, and the moved object's box.
 
     ``reason`` (B,) indexes :data:`REASONS`; ``lo``/``hi`` (B, 3) are where
-    the object's box comes to rest (meaningful where ``works``).
+    the object's box comes to rest and ``carrier`` (B,) the segment it rests
+    on or in (-1: the floor), meaningful where ``works``.
     """
 
     reason: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
+    carrier: np.ndarray
 
     @property
     def works(self) -> np.ndarray:
@@ -235,7 +237,7 @@ class Outcome:
 
     def take(self, rows: np.ndarray) -> Outcome:
         """The rows ``rows`` of the batch, in that order."""
-        return Outcome(self.reason[rows], self.lo[rows], self.hi[rows])
+        return Outcome(self.reason[rows], self.lo[rows], self.hi[rows], self.carrier[rows])
 
 
 def _first_failure(*failures: tuple[str, np.ndarray]) -> np.ndarray:
@@ -432,7 +434,7 @@ def place_batch(
         ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
     )
     new_lo[:, 2] = bottom
-    return Outcome(reason, new_lo, new_lo + size)
+    return Outcome(reason, new_lo, new_lo + size, carrier)
 
 
 def push_batch(
@@ -482,4 +484,4 @@ def push_batch(
         ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
     )
     reason[still] = 0
-    return Outcome(reason, end_lo[rows, o], end_hi[rows, o])
+    return Outcome(reason, end_lo[rows, o], end_hi[rows, o], carrier)

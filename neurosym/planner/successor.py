@@ -34,9 +34,11 @@ class Prediction:
     the model's own centre estimate, whose change from step to step moves
     the boxes (None: the model predicts no motion of its own), and ``scene``
     the geometry shared by every state planned from one observation
-    (:class:`neurosym.planner.geometry.SceneGeometry`).  ``avoid`` is set on a
-    search's root only: the first steps it may not take
-    (:class:`neurosym.planner.avoid.Avoid`).
+    (:class:`neurosym.planner.geometry.SceneGeometry`).  ``resting`` (B, S)
+    is, per object a skill has moved along the branch, the segment the
+    geometry says it came to rest on or in (-1: none known; None: no such
+    object yet).  ``avoid`` is set on a search's root only: the first steps
+    it may not take (:class:`neurosym.planner.avoid.Avoid`).
     """
 
     states: Any
@@ -47,6 +49,7 @@ class Prediction:
     valid: np.ndarray
     anchor: np.ndarray | None = None
     scene: Any = None
+    resting: np.ndarray | None = None
     avoid: Any = None
 
     def __len__(self) -> int:
@@ -71,7 +74,16 @@ class Prediction:
         anchor = None
         if preds[0].anchor is not None:
             anchor = np.concatenate([p.anchor for p in preds])
-        return Prediction(states, *arrays, anchor=anchor, scene=preds[0].scene)
+        resting = None
+        if any(p.resting is not None for p in preds):
+            resting = np.concatenate([p.resting_or_none() for p in preds])
+        return Prediction(states, *arrays, anchor=anchor, scene=preds[0].scene, resting=resting)
+
+    def resting_or_none(self) -> np.ndarray:
+        """(B, S) :attr:`resting`, with -1 (none known) where it is None."""
+        if self.resting is not None:
+            return self.resting
+        return np.full(self.lo.shape[:2], -1, np.int64)
 
 
 @dataclass

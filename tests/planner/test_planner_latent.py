@@ -13,10 +13,12 @@ from neurosym.planner.box_relations import box_relations, touching
 from neurosym.planner.choices import ChoiceGenerator
 from neurosym.planner.export import to_plan
 from neurosym.planner.geometric_successor import (
+    CARRIER_RELATIONS,
     CONTACT_GAP,
     GEOMETRY_DISCOUNT,
     LATERAL_MARGIN,
     MOTION_DEADBAND,
+    RESTING_BELIEF,
     GeometricSuccessor,
 )
 from neurosym.planner.latent import LearnedModel, model_probabilities
@@ -102,6 +104,61 @@ def test_a_placement_puts_the_box_where_the_skill_puts_it():
     assert pred.valid.tolist() == [True]
     np.testing.assert_allclose(pred.lo[0, red], [x - size[0] / 2, y - size[1] / 2, top])
     np.testing.assert_allclose(pred.hi[0, red], pred.lo[0, red] + size)
+
+
+def test_what_a_placement_rests_on_is_believed_until_either_moves():
+    """The model reads red_box put on the tray at 0.5-0.6 "on" (above it, in contact): the
+    geometry released it on the tray's top, so the relations the boxes show hold."""
+    scene = plankit.flat_scene()
+    domain = plankit.domain()
+    successor, raw_model = learned(domain), learned(domain, discount=False)
+    red, tray, green = scene.index("red_box"), scene.index("tray"), scene.index("green_box")
+    root = successor.initial(scene)
+    onto_tray = ActionBatch(
+        "pick_place", np.array([red]), np.array([tray]),
+        np.array([[0.2, 0.6, root.hi[0, tray, 2]]]),
+    )  # fmt: skip
+    placed = successor.successors(root, 0, onto_tray)
+    raw = raw_model.successors(raw_model.initial(scene), 0, onto_tray).relations[0]
+    assert placed.valid.tolist() == [True] and placed.resting[0, red] == tray
+    k = [domain.relations.index(r) for r in CARRIER_RELATIONS if r in domain.relations]
+    shown = box_relations(placed.lo, placed.hi, domain.relations)[0]
+    both = [(red, tray, j) for j in k if shown[red, tray, j]]
+    both += [(tray, red, j) for j in k if shown[tray, red, j]]
+    assert {domain.relations[j] for _, _, j in both} >= {"above", "below", "contact"}
+    assert min(raw[a, b, j] for a, b, j in both) < RESTING_BELIEF  # the model doubts one
+    assert all(placed.relations[0, a, b, j] >= RESTING_BELIEF for a, b, j in both)
+    # What the boxes do not show keeps the model's discounted reading.
+    inside = domain.relations.index("inside")
+    assert not shown[red, tray, inside]
+    assert placed.relations[0, red, tray, inside] <= raw[red, tray, inside]
+    # Moving green_box leaves red_box where it rests; moving red_box off the tray does not.
+    away = ActionBatch(
+        "pick_place", np.array([green, red]), np.array([0, 0]),
+        np.array([[0.0, 0.8, plankit.TABLE_TOP], [-0.3, 0.8, plankit.TABLE_TOP]]),
+    )  # fmt: skip
+    later = successor.successors(placed, np.array([0, 0]), away)
+    assert later.valid.tolist() == [True, True]
+    assert later.resting[0, red] == tray and later.resting[1, red] == 0
+
+
+def test_what_rested_on_a_moved_object_is_forgotten():
+    scene = plankit.stacked_scene()  # blue_box on red_box
+    successor = learned(plankit.domain())
+    red, blue, tray = scene.index("red_box"), scene.index("blue_box"), scene.index("tray")
+    root = successor.initial(scene)
+    r_lo, r_hi = root.lo[0, red], root.hi[0, red]
+    onto_red = [(r_lo[0] + r_hi[0]) / 2, (r_lo[1] + r_hi[1]) / 2, r_hi[2]]
+    up = successor.successors(
+        root, 0, ActionBatch("pick_place", np.array([blue]), np.array([red]), np.array([onto_red]))
+    )
+    assert up.valid.tolist() == [True] and up.resting[0, blue] == red
+    red_to_tray = ActionBatch(
+        "pick_place", np.array([red]), np.array([tray]),
+        np.array([[0.2, 0.6, root.hi[0, tray, 2]]]),
+    )  # fmt: skip
+    moved = successor.successors(up, 0, red_to_tray)
+    assert moved.resting[0, red] == tray and moved.resting[0, blue] == -1
 
 
 def test_relations_the_boxes_contradict_are_discounted():
