@@ -175,13 +175,13 @@ class GeometricSuccessor:
                 lo += shift
                 hi += shift
             valid = np.ones(len(actions), bool)
-            resting = parent.resting if parent.resting is None else parent.resting[rows].copy()
+            resting = None if parent.resting is None else parent.resting[rows]
             if outcome is not None:
                 valid = outcome.works.copy()
                 i = np.flatnonzero(valid)
                 o = np.asarray(actions.target, int)[i]
                 lo[i, o], hi[i, o] = outcome.lo[i], outcome.hi[i]
-                resting = _rest(parent.resting_or_none()[rows], i, o, outcome.carrier[i])
+                resting = _rest(parent.resting_known()[rows], i, o, outcome.carrier[i])
             pred = Prediction(
                 out.states,
                 out.relations,

@@ -76,11 +76,11 @@ class Prediction:
             anchor = np.concatenate([p.anchor for p in preds])
         resting = None
         if any(p.resting is not None for p in preds):
-            resting = np.concatenate([p.resting_or_none() for p in preds])
+            resting = np.concatenate([p.resting_known() for p in preds])
         return Prediction(states, *arrays, anchor=anchor, scene=preds[0].scene, resting=resting)
 
-    def resting_or_none(self) -> np.ndarray:
-        """(B, S) :attr:`resting`, with -1 (none known) where it is None."""
+    def resting_known(self) -> np.ndarray:
+        """(B, S) :attr:`resting`, all -1 (none known) where it is None."""
         if self.resting is not None:
             return self.resting
         return np.full(self.lo.shape[:2], -1, np.int64)
