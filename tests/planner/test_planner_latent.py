@@ -107,8 +107,8 @@ def test_a_placement_puts_the_box_where_the_skill_puts_it():
 
 
 def test_what_a_placement_rests_on_is_believed_until_either_moves():
-    """The model reads red_box put on the tray at 0.5-0.6 "on" (above it, in contact): the
-    geometry released it on the tray's top, so the relations the boxes show hold."""
+    """The model doubts one of red_box's above / below / contact with the tray it was just
+    put on; the geometry released it on the tray's top, so what the boxes show holds."""
     scene = plankit.flat_scene()
     domain = plankit.domain()
     successor, raw_model = learned(domain), learned(domain, discount=False)
