@@ -330,6 +330,7 @@ def run_closed_loop(
     log: EpisodeLog | None = None,
     report: Callable[[str], None] | None = None,
     on_plan: Callable[[Plan], None] | None = None,
+    first: Scene | None = None,
 ) -> Episode:
     """Observe, plan, execute one step, update the memory, and again, until the goal holds.
 
@@ -338,11 +339,14 @@ def run_closed_loop(
     (without memory, or never seen), after ``config.max_steps`` steps or when the wall
     clock runs out.  ``memory`` continues a memory of earlier observations
     (with ``config.memory``; a new one otherwise).  ``report`` receives one
-    line per event, ``on_plan`` every plan the planner returns.
+    line per event, ``on_plan`` every plan the planner returns.  ``first`` is a view
+    the caller has already taken of the executor's world (a benchmark task's own
+    scene, which its open loop plans on): the loop begins from it instead of
+    observing, so a noisy sensor's next draw does not make a different first plan.
     """
     say = report or (lambda _line: None)
     start = time.perf_counter()
-    scene = executor.observe()
+    scene = executor.observe() if first is None else first
     full_goal = compile_goal(
         goal_source, scene, domain, movable=movability(scene, successor), path=goal_path
     )

@@ -401,8 +401,9 @@ def sample_segments(
 
 
 #: Points per segment kept for planning.  The encoder sees 128 farthest-point samples of
-#: each segment and the planner one box, so a denser segment only costs time: a table
-#: scene tiled to 2,000,000 points spent 9 s of a 5 s budget sampling them.
+#: each segment and the surface maps size their cells to the points' spacing, so a denser
+#: segment mostly costs time: a table scene tiled to 2,000,000 points spent 9 s of a 5 s
+#: budget sampling them.
 PLANNING_POINTS_PER_SEGMENT = 20_000
 
 

@@ -611,6 +611,17 @@ def test_a_goal_object_never_seen_ends_the_episode_as_lost_not_as_an_error() -> 
         assert ("never seen" if memory else "not remembered") in episode.reason
 
 
+def test_a_loop_given_its_first_view_plans_on_it_without_observing() -> None:
+    """``first``: a view already taken (a task's own scene) that shows what the camera will not."""
+    domain = default_domain()
+    successor = make_successor("oracle", domain)
+    config = LoopConfig(max_steps=1, time_limit=30.0, memory=True)
+    episode = run_closed_loop(
+        Still(), "left(red_box, blue_box)", domain, successor, config, first=make_scene()
+    )
+    assert episode.stop != "lost" and episode.steps[0].step.object == "red_box"
+
+
 class Dropping:
     """An executor whose one step fails and drops ``red_box`` out of view; the goal never holds."""
 

@@ -17,10 +17,11 @@ belongs to another task set or configuration.
 
 The world is rebuilt from the task's scene, camera included (it travels in
 the scene's ``sim`` record), so a task drawn with another camera range is
-seen from its own pose; a task made with the noisy sensor is re-observed
-through it in the closed loop (:meth:`neurosym.bench.tasks.Task.observer`,
-seeded with the configuration's seed).  The goal itself is checked on full
-geometry either way.
+seen from its own pose.  The closed loop begins from the task's scene, the view
+open loop plans on, so the two differ only after the first step; a task made
+with the noisy sensor is then re-observed through it
+(:meth:`neurosym.bench.tasks.Task.observer`, seeded with the configuration's
+seed).  The goal itself is checked on full geometry either way.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
 from neurosym.planner.threads import use_planning_threads
-from neurosym.scene import Scene, load_scene
+from neurosym.scene import Scene, limit_points, load_scene
 from neurosym.sim.execute import execute_plan, goal_achieved
 from neurosym.sim.executor import SimExecutor
 from neurosym.sim.labels import Labels
@@ -195,6 +196,8 @@ class _Planning:
         self.successor, self.domain, self.config = successor, domain, config
 
     def plan(self, scene: Scene, task: Task, tally: TaskResult) -> Plan:
+        """As ``neurosym solve`` plans: on the scene's points thinned to the planning budget."""
+        scene, _ = limit_points(scene)
         goal = load_goal(task.goal_path, scene, self.domain, movable=scene.movable())
         planner = planner_class(self.config.planner)
         result = planner(self.successor, scene, goal, self.domain, self.config.search()).run()
@@ -284,7 +287,8 @@ LOOP_CATEGORIES = {
 def _closed_loop(
     planning: _Planning, task: Task, scene: Scene, tally: TaskResult, domain: Domain
 ) -> TaskResult:
-    """neurosym.closed_loop's loop on the task's world, through the task's own sensor.
+    """neurosym.closed_loop's loop on the task's world, from the task's scene and then
+    through the task's own sensor.
 
     The simulator does not judge the goal along the way (a robot could not): the loop
     runs until the planner predicts the goal holds, finds no step, or spends its
@@ -322,7 +326,10 @@ def _closed_loop(
             loop,
             goal_path=str(task.goal_path),
             on_plan=count,
+            first=scene,
         )
+        if executor.labels is None:  # the loop began from the task's scene and did nothing
+            executor.observe()
         labels = executor.labels
     for s in episode.steps:
         tally.executed.append(_step_record(s.step, s.outcome))

@@ -147,7 +147,8 @@ def test_the_closed_loop_follows_a_partial_plan_and_replans(tiny_tasks, tmp_path
 
 
 def test_closed_loop_sees_a_task_through_its_camera_and_sensor(unseen_tasks, tmp_path, monkeypatch):
-    """A held-out-camera, noisy task is re-observed from its camera through the noisy sensor."""
+    """A held-out-camera, noisy task is re-observed from its camera through the noisy sensor
+    after each step; the first view is the task's own scene."""
     seen = []
     real = tasks_module.observe
 
@@ -161,8 +162,18 @@ def test_closed_loop_sees_a_task_through_its_camera_and_sensor(unseen_tasks, tmp
         camera = world.camera  # the camera the task's scene was taken with
     (result,) = evaluate(unseen_tasks, EvalConfig(model="oracle", closed_loop=True), tmp_path)
     assert result.category != "error", result.error
-    assert len(seen) == 1 + result.steps_executed >= 2
+    assert len(seen) == result.steps_executed >= 1
     assert all(c == camera and noisy for c, noisy in seen)
+
+
+def test_the_closed_loop_begins_with_the_open_loop_s_plan_on_a_noisy_task(unseen_tasks, tmp_path):
+    """Both plan first on the task's scene, not the closed loop on a fresh noisy draw."""
+    open_, closed = (
+        evaluate(unseen_tasks, EvalConfig(model="oracle", closed_loop=loop), tmp_path / str(loop))
+        for loop in (False, True)
+    )
+    assert open_[0].executed and closed[0].executed, (open_[0].error, closed[0].error)
+    assert closed[0].executed[0] == open_[0].executed[0]
 
 
 def test_the_closed_loop_executor_sees_through_the_task_s_camera_and_sensor(unseen_tasks):
