@@ -33,6 +33,7 @@ from neurosym.planner.export import goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
+from neurosym.planner.surfaces import MIN_ELEVATION, edge_on_tops
 from neurosym.planner.threads import use_planning_threads
 from neurosym.planner.tree import SearchTree
 from neurosym.scene import Scene, limit_points, load_scene
@@ -49,7 +50,9 @@ class Solution:
 
     :meth:`Planner.solve` returns only ``plan``; the command line also writes
     the tree and reports on the scene and goal it planned with.  ``scene`` is
-    the scene as planned, after thinning; ``notes`` says what was thinned.
+    the scene as planned, after thinning; ``notes`` says what was thinned, and
+    where the plan rests things on a top the camera sees edge-on
+    (:func:`edge_on_note`).
     """
 
     scene: Scene
@@ -155,6 +158,27 @@ def search_config(settings: dict) -> SearchConfig:
     return SearchConfig(**settings)
 
 
+def edge_on_note(scene: Scene, plan: Plan) -> str | None:
+    """A note naming the supports ``plan`` places onto whose top the camera sees edge-on.
+
+    Seen from under :data:`~neurosym.planner.surfaces.MIN_ELEVATION` over its top,
+    a desk shows its front edge and little behind it, so where its surface is (a
+    cut-out, a missing corner) is a guess: on the held-out desk of
+    benchmarks/RESULTS.md, found plans reached the goal less often from such views.
+    """
+    used = [scene.index(s.support) for s in plan.steps if s.support in scene.names]
+    tops = edge_on_tops(scene, used)
+    if not tops:
+        return None
+    seen = ", ".join(f"{scene.names[i]} {np.degrees(e):+.1f} deg" for i, e in tops.items())
+    return (
+        f"{scene.path or '<scene>'}: note: the plan rests things on tops the camera sees from "
+        f"under {np.degrees(MIN_ELEVATION):.0f} deg above them (negative: from below): {seen}. "
+        "Behind a front edge seen that low the surface is guessed, not seen; a camera at least "
+        "10 deg above a top shows it (docs/real-robot.md)."
+    )
+
+
 class Planner:
     """A domain and a successor model, loaded once, planning for any scene and goal.
 
@@ -197,7 +221,8 @@ class Planner:
         result.stats["planner"] = self.planner
         result.stats["successor"] = self.successor.name
         plan = to_plan(result.tree, result.plan, result.found, goal_text(goal), result.stats)
-        return Solution(scene, goal, plan, result.tree, (thinned,) if thinned else ())
+        notes = tuple(n for n in (thinned, edge_on_note(scene, plan)) if n)
+        return Solution(scene, goal, plan, result.tree, notes)
 
     def solve(self, scene: SceneLike, goal: GoalLike) -> Plan:
         """A plan for ``goal`` on ``scene``: ``plan.found``, ``plan.steps``, ``plan.save(path)``.

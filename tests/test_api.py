@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from scenekit import tiled
 
@@ -119,3 +121,21 @@ def test_learned_planner_solves_the_shelf() -> None:
     plan = planner.solve(SHELF / "scene.npz", SHELF / "goal.g")
     assert plan.found and plan.stats["successor"].startswith("model:")
     assert plan.steps[0].object == "cyan_chips"
+
+
+def test_a_plan_resting_things_on_a_top_seen_edge_on_says_so(oracle) -> None:
+    """A camera level with the bin's top sees its rim, not where its floor is."""
+    scene = neurosym.load_scene(TABLE / "scene.npz")
+    rim = float(scene.boxes().hi[scene.index("bin"), 2])
+
+    def seen_from(height: float) -> Scene:
+        pose = np.eye(4)
+        pose[:3, 3] = (0.0, -0.6, height)
+        return dataclasses.replace(scene, extra={**scene.extra, "camera_to_world": pose})
+
+    level = oracle.search(seen_from(rim + 0.01), TABLE / "goal.g")
+    assert [s.support for s in level.plan.steps] == ["bin"]
+    (note,) = level.notes
+    assert "table/scene.npz" in note and "bin +0.4 deg" in note and "guessed" in note
+    above = oracle.search(seen_from(1.5), TABLE / "goal.g")
+    assert [s.support for s in above.plan.steps] == ["bin"] and above.notes == ()

@@ -242,6 +242,8 @@ def plan_scene(args: argparse.Namespace) -> tuple[Scene, Goal, Plan, Solution]:
         print(note.render(), file=sys.stderr)
     planning_started = time.monotonic()
     solution = planner.search(scene, goal)
+    for note in solution.notes:  # the scene was thinned above: these are about the plan
+        print(note, file=sys.stderr)
     solution.plan.stats["startup_seconds"] = round(planning_started - args.started, 3)
     if memory is not None:
         save_memory(memory, args.memory)

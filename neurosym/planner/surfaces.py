@@ -62,6 +62,7 @@ segment's box through a plan (translation only, like every predicted box).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -476,6 +477,13 @@ def _near_the_edge(
     return out
 
 
+def top_elevation(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """The camera's elevation (radians) over the box's top, from the top's centre; negative
+    for a camera below it."""
+    centre = (lo[:2] + hi[:2]) / 2.0
+    return float(np.arctan2(eye[2] - hi[2], np.linalg.norm(centre - eye[:2])))
+
+
 def _edge_on(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     """Whether the camera sees the box's top at under :data:`MIN_ELEVATION` (or from below).
 
@@ -483,9 +491,25 @@ def _edge_on(eye: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     surface behind it: the top's points would say there is no surface, where
     the objects standing on it say there is.
     """
-    centre = (lo[:2] + hi[:2]) / 2.0
-    rise = eye[2] - hi[2]
-    return bool(np.arctan2(rise, np.linalg.norm(centre - eye[:2])) < MIN_ELEVATION)
+    return top_elevation(eye, lo, hi) < MIN_ELEVATION
+
+
+def edge_on_tops(scene: Scene, segments: Iterable[int]) -> dict[int, float]:
+    """Of ``segments`` (indices), those with points whose top the camera sees edge-on, each
+    with the camera's elevation over it (radians); none without the camera's pose.
+
+    Behind such a top's front edge the surface is a guess (the hull of its points), so
+    a caller tells the user where a plan rests things on one.
+    """
+    eye = camera_eye(scene)
+    if eye is None:
+        return {}
+    boxes, counts = surface_boxes(scene), scene.point_counts
+    out = {}
+    for i in sorted(set(segments)):
+        if counts[i] and _edge_on(eye, boxes.lo[i], boxes.hi[i]):
+            out[i] = top_elevation(eye, boxes.lo[i], boxes.hi[i])
+    return out
 
 
 def _cell_side(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float | None:

@@ -18,6 +18,7 @@ from neurosym.planner.surfaces import (
     Surfaces,
     camera_eye,
     convex_hull,
+    edge_on_tops,
     top_height,
     within_hull,
 )
@@ -314,6 +315,17 @@ def test_a_top_seen_edge_on_is_its_box():
     level, above = front_edge_table(TOP + 0.02), front_edge_table(1.2)
     assert judge(level, 0.0, 0.7) == ""  # behind the edge, within what was seen of the table
     assert judge(above, 0.0, 0.7) == "no_surface"  # seen from above, that is open
+
+
+def test_the_tops_seen_edge_on_are_named_with_the_camera_s_elevation():
+    level, above = front_edge_table(TOP + 0.02), front_edge_table(1.2)
+    tops = edge_on_tops(level, [0, 1, 0])
+    assert 0.0 < tops[0] < np.radians(2.0)  # 2 cm over the table's top, 0.9 m away
+    assert tops[1] < 0.0  # the box's top, 2 cm over the camera
+    assert list(edge_on_tops(level, [0])) == [0]
+    assert edge_on_tops(above, [0, 1]) == {}
+    assert edge_on_tops(scene({"table": ("environment", "support", grid(-0.4, 0.4, 0.3, 0.9, TOP))},
+                              eye=None), [0]) == {}  # fmt: skip
 
 
 def test_placements_on_a_top_seen_edge_on_aim_near_its_seen_edge():
