@@ -29,11 +29,10 @@ from neurosym.lang.domain import Domain, default_domain, load_domain
 from neurosym.lang.goal import Goal, load_goal
 from neurosym.lang.goal import compile_goal as compile_goal_text
 from neurosym.plan import Plan
-from neurosym.planner.export import goal_text, to_plan
+from neurosym.planner.export import edge_on_note, goal_text, to_plan
 from neurosym.planner.registry import PLANNERS, make_successor, planner_class
 from neurosym.planner.search import SearchConfig
 from neurosym.planner.successor import Successor
-from neurosym.planner.surfaces import MIN_ELEVATION, edge_on_tops
 from neurosym.planner.threads import use_planning_threads
 from neurosym.planner.tree import SearchTree
 from neurosym.scene import Scene, limit_points, load_scene
@@ -52,7 +51,7 @@ class Solution:
     the tree and reports on the scene and goal it planned with.  ``scene`` is
     the scene as planned, after thinning; ``notes`` says what was thinned, and
     where the plan rests things on a top the camera sees edge-on
-    (:func:`edge_on_note`).
+    (:func:`neurosym.planner.export.edge_on_note`).
     """
 
     scene: Scene
@@ -156,27 +155,6 @@ def search_config(settings: dict) -> SearchConfig:
             f"unknown search setting(s) {', '.join(unknown)}; expected some of {', '.join(known)}."
         )
     return SearchConfig(**settings)
-
-
-def edge_on_note(scene: Scene, plan: Plan) -> str | None:
-    """A note naming the supports ``plan`` places onto whose top the camera sees edge-on.
-
-    Seen from under :data:`~neurosym.planner.surfaces.MIN_ELEVATION` over its top,
-    a desk shows its front edge and little behind it, so where its surface is (a
-    cut-out, a missing corner) is a guess: on the held-out desk of
-    benchmarks/RESULTS.md, found plans reached the goal less often from such views.
-    """
-    used = [scene.index(s.support) for s in plan.steps if s.support in scene.names]
-    tops = edge_on_tops(scene, used)
-    if not tops:
-        return None
-    seen = ", ".join(f"{scene.names[i]} {np.degrees(e):+.1f} deg" for i, e in tops.items())
-    return (
-        f"{scene.path or '<scene>'}: note: the plan rests things on tops the camera sees from "
-        f"under {np.degrees(MIN_ELEVATION):.0f} deg above them (negative: from below): {seen}. "
-        "Behind a front edge seen that low the surface is guessed, not seen; a camera at least "
-        "10 deg above a top shows it (docs/real-robot.md)."
-    )
 
 
 class Planner:

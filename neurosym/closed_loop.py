@@ -37,7 +37,7 @@ from neurosym.memory import (
 )
 from neurosym.plan import Plan, PlanStep, StepOutcome, save_plan
 from neurosym.planner.avoid import Avoid
-from neurosym.planner.export import goal_text, to_plan
+from neurosym.planner.export import edge_on_note, goal_text, to_plan
 from neurosym.planner.registry import planner_class
 from neurosym.planner.replay import still_reaches
 from neurosym.planner.search import SearchConfig
@@ -448,6 +448,9 @@ def run_closed_loop(
                 f"{verdict}: {len(plan.steps)} step(s), found in "
                 f"{plan.stats.get('seconds', 0.0):.2f} s"
             )
+            note = edge_on_note(planning, plan) if not steps else None
+            if note:  # for the first plan only: a fixed camera sees those tops as low each time
+                say(f"  {note}")
             # A replan that runs out of budget must not throw away a plan that was found
             # and is going well: the last step worked, so its remaining steps still apply.
             if not plan.found and plan_found and pending and (not steps or steps[-1].outcome.ok):

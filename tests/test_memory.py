@@ -8,6 +8,7 @@ where the plan's first step hides ``red_box`` and the second needs it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -620,6 +621,26 @@ def test_a_loop_given_its_first_view_plans_on_it_without_observing() -> None:
         Still(), "left(red_box, blue_box)", domain, successor, config, first=make_scene()
     )
     assert episode.stop != "lost" and episode.steps[0].step.object == "red_box"
+
+
+def test_a_loop_says_where_its_first_plan_rests_things_on_a_top_seen_edge_on() -> None:
+    domain = default_domain()
+    successor = make_successor("oracle", domain)
+    config = LoopConfig(max_steps=1, time_limit=30.0, memory=True)
+    said = {}
+    for height in (TABLE[1][2] + 0.01, 1.5):  # level with the table's top, then above it
+        pose = np.eye(4)
+        pose[:3, 3] = (0.0, -0.6, height)
+        scene = dataclasses.replace(make_scene(), extra={"camera_to_world": pose})
+        lines: list[str] = []
+        episode = run_closed_loop(
+            Still(), "left(red_box, blue_box)", domain, successor, config, report=lines.append,
+            first=scene,
+        )  # fmt: skip
+        assert episode.steps[0].step.support == "table"
+        said[height] = [line for line in lines if "guessed, not seen" in line]
+    low, high = said.values()
+    assert len(low) == 1 and "table +" in low[0] and high == []
 
 
 class Dropping:

@@ -1,4 +1,5 @@
-"""Search results for people and programs: plan.json, DOT, HTML and a terminal summary."""
+"""Search results for people and programs: plan.json, DOT, HTML, a terminal summary and
+notes on the view a plan relies on."""
 
 from __future__ import annotations
 
@@ -6,10 +7,14 @@ import html
 import json
 import textwrap
 
+import numpy as np
+
 from neurosym.lang.goal import Goal
 from neurosym.plan import Plan, PlanStep
 from neurosym.planner.actions import Action
+from neurosym.planner.surfaces import MIN_ELEVATION, edge_on_tops
 from neurosym.planner.tree import Node, Rejection, SearchTree
+from neurosym.scene import Scene
 
 
 def goal_text(goal: Goal) -> str:
@@ -19,6 +24,27 @@ def goal_text(goal: Goal) -> str:
         return parts[0]
     return " or ".join(
         f"({p})" if len(d) > 1 else p for p, d in zip(parts, goal.disjuncts, strict=True)
+    )
+
+
+def edge_on_note(scene: Scene, plan: Plan) -> str | None:
+    """A note naming the supports ``plan`` rests things on whose top the camera sees edge-on.
+
+    Seen from under :data:`~neurosym.planner.surfaces.MIN_ELEVATION` over its top,
+    a desk shows its front edge and little behind it, so where its surface is (a
+    cut-out, a missing corner) is a guess: on the held-out desk of
+    benchmarks/RESULTS.md, found plans reached the goal less often from such views.
+    """
+    used = [scene.index(s.support) for s in plan.steps if s.support in scene.names]
+    tops = edge_on_tops(scene, used)
+    if not tops:
+        return None
+    seen = ", ".join(f"{scene.names[i]} {np.degrees(e):+.1f} deg" for i, e in tops.items())
+    return (
+        f"{scene.path or '<scene>'}: note: the plan rests things on tops the camera sees from "
+        f"under {np.degrees(MIN_ELEVATION):.0f} deg above them (negative: from below): {seen}. "
+        "Behind a front edge seen that low the surface is guessed, not seen; a camera at least "
+        "10 deg above a top shows it (docs/real-robot.md)."
     )
 
 
