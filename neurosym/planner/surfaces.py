@@ -501,12 +501,13 @@ def edge_on_tops(scene: Scene, segments: Iterable[int]) -> dict[int, float]:
     Behind such a top's front edge the surface is a guess (the hull of its points), so
     a caller tells the user where a plan rests things on one.
     """
+    segments = sorted(set(segments))
     eye = camera_eye(scene)
-    if eye is None:
+    if eye is None or not segments:
         return {}
     boxes, counts = surface_boxes(scene), scene.point_counts
     out = {}
-    for i in sorted(set(segments)):
+    for i in segments:
         if counts[i] and _edge_on(eye, boxes.lo[i], boxes.hi[i]):
             out[i] = top_elevation(eye, boxes.lo[i], boxes.hi[i])
     return out
