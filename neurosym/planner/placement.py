@@ -201,6 +201,16 @@ def _moved(
     return lo, hi
 
 
+#: A placement that comes this close (metres) sideways to another segment's box works on
+#: the boxes, but the real objects may meet: a partial view sees an object's far sides
+#: short, and the skill centres the real object at the target (benchmarks/RESULTS.md,
+#: session 19, "How short the boxes are").  The search takes roomier ones first
+#: (:attr:`Outcome.crowding`); ruling such placements out lost more plans than it saved.
+ROOM = 0.03
+#: Likewise, a footprint this close (metres) to its carrier's edge, or partly over a gap,
+#: rests there on the boxes (its centre is over the carrier) but may tip off the real one.
+EDGE_ROOM = 0.02
+
 #: Why the boxes rule a skill out, as :class:`Outcome` codes index it (0: it works).
 REASONS: tuple[str, ...] = (
     "",
@@ -223,13 +233,15 @@ class Outcome:
 
     ``reason`` (B,) indexes :data:`REASONS`; ``lo``/``hi`` (B, 3) are where
     the object's box comes to rest and ``carrier`` (B,) the segment it rests
-    on or in (-1: the floor), meaningful where ``works``.
+    on or in (-1: the floor), meaningful where ``works``; ``crowding`` (B,)
+    says how little room a placement leaves (:func:`_crowding`; 0: enough).
     """
 
     reason: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
     carrier: np.ndarray
+    crowding: np.ndarray
 
     @property
     def works(self) -> np.ndarray:
@@ -237,7 +249,9 @@ class Outcome:
 
     def take(self, rows: np.ndarray) -> Outcome:
         """The rows ``rows`` of the batch, in that order."""
-        return Outcome(self.reason[rows], self.lo[rows], self.hi[rows], self.carrier[rows])
+        return Outcome(
+            self.reason[rows], self.lo[rows], self.hi[rows], self.carrier[rows], self.crowding[rows]
+        )
 
 
 def _first_failure(*failures: tuple[str, np.ndarray]) -> np.ndarray:
@@ -396,6 +410,37 @@ def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> 
     return (carrier >= 0) & np.isclose(bottom, hi[np.arange(len(carrier)), c, 2])
 
 
+def _crowding(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    o: np.ndarray,
+    carrier: np.ndarray,
+    bottom: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    hosts: Hosts,
+    surfaces: Surfaces | None,
+) -> np.ndarray:
+    """(B,) how little room ``o``, placed (its box in ``lo``/``hi``), leaves: 2 less than
+    :data:`ROOM` to another segment; else 1 less than :data:`EDGE_ROOM` to its carrier's
+    edge, or resting partly where no surface was seen; else 0.
+
+    Room to the neighbours ranks first: a way blocked by what a partial view
+    missed is the commonest failure of found plans, and the search should not
+    give that room up for room at an edge."""
+    rows, c = np.arange(len(o)), np.maximum(carrier, 0)
+    inner_lo, inner_hi = lo[rows, c, :2] + EDGE_ROOM, hi[rows, c, :2] - EDGE_ROOM
+    within = np.all((lo[rows, o, :2] >= inner_lo) & (hi[rows, o, :2] <= inner_hi), axis=1)
+    edge = (carrier >= 0) & ~within
+    if surfaces is not None:
+        half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
+        whole = surfaces.support(lo, carrier, x, y, half, fraction=1.0)
+        edge |= _on_carrier_top(hi, carrier, bottom) & ~whole
+    crowding = edge.astype(np.int8)
+    crowding[collides_batch(lo, hi, o, hosts.walls, ROOM)] = 2
+    return crowding
+
+
 def place_batch(
     lo: np.ndarray,
     hi: np.ndarray,
@@ -434,7 +479,8 @@ def place_batch(
         ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
     )
     new_lo[:, 2] = bottom
-    return Outcome(reason, new_lo, new_lo + size, carrier)
+    crowding = _crowding(spot_lo, spot_hi, o, carrier, bottom, x, y, hosts, surfaces)
+    return Outcome(reason, new_lo, new_lo + size, carrier, crowding)
 
 
 def push_batch(
@@ -484,4 +530,4 @@ def push_batch(
         ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
     )
     reason[still] = 0
-    return Outcome(reason, end_lo[rows, o], end_hi[rows, o], carrier)
+    return Outcome(reason, end_lo[rows, o], end_hi[rows, o], carrier, np.zeros(len(o), np.int8))

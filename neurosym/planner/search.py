@@ -342,7 +342,9 @@ class BestFirstSearch(Planner):
         All choices share one skill.  Proposals are drawn :data:`OVERSAMPLE`
         times over and judged by the geometry in one batch for the expansion,
         before any goes to the successor, so that a cluttered support still
-        gets k workable placements instead of k mostly blocked ones.  The
+        gets k workable placements instead of k mostly blocked ones; of the
+        workable ones, those that leave room to their neighbours and to their
+        carrier's edge (:attr:`Outcome.crowding`) come first.  The
         verdicts on the kept ones travel on (the expansion sends only the
         workable ones to the successor), and the rejections are recorded on
         the node.
@@ -372,7 +374,8 @@ class BestFirstSearch(Planner):
         else:
             self._record_rejections(node, batch, outcome)
             works = outcome.works.reshape(len(choices), n)
-            keep = np.argsort(~works, axis=1, kind="stable")[:, :k]
+            crowding = outcome.crowding.reshape(len(choices), n)
+            keep = np.lexsort((crowding, ~works), axis=1)[:, :k]
         picked = (np.arange(len(choices))[:, None] * n + keep).reshape(-1)
         return params[picked], None if outcome is None else outcome.take(picked)
 

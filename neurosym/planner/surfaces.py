@@ -220,12 +220,13 @@ class Surfaces:
         x: np.ndarray,
         y: np.ndarray,
         half: np.ndarray,
+        fraction: float = SUPPORT_FRACTION,
     ) -> np.ndarray:
         """(B,) a footprint of half-sides ``half`` (B, 2) centred at (x, y) rests on the carrier.
 
         ``lo`` (B, S, 3) are the rows' boxes, ``carrier`` (B,) segment indices
         (negative: the floor, which is everywhere).  The cell under the centre
-        must be top surface, :data:`SUPPORT_FRACTION` of the footprint's
+        must be top surface, ``fraction`` of the footprint's
         cells too, and the centre :data:`SUPPORT_MARGIN` inside the surface
         around it (:meth:`_surrounds`); segments without a map rest things
         anywhere on their box.
@@ -247,7 +248,7 @@ class Surfaces:
         k = self.count
         held = k[c, b[:, 0], b[:, 1]] - k[c, a[:, 0], b[:, 1]] - k[c, b[:, 0], a[:, 1]]
         held = held + k[c, a[:, 0], a[:, 1]]
-        ok = centre_ok & (held >= SUPPORT_FRACTION * total)
+        ok = centre_ok & (held >= fraction * total)
         ok &= self._surrounds(c, ci, centre - origin)
         return (carrier < 0) | ~self.mapped[c] | ok
 

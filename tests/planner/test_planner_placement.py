@@ -33,12 +33,15 @@ from neurosym.lang.domain import default_domain
 from neurosym.planner.placement import (
     BALANCE_MARGIN,
     DROP_LIMIT,
+    EDGE_ROOM,
     OBJECT_CLEARANCE,
     PUSHER_ROOM,
+    ROOM,
     WALL_INSET,
     Hosts,
     collides_batch,
     path_collides_batch,
+    place_batch,
 )
 from neurosym.relations import CONTAINER_FLOOR
 from neurosym.relations import SUPPORT_SNAP as SNAP
@@ -215,6 +218,32 @@ def test_object_clearance_beside_another_object(gap, ok):
         assert_box(result, (x - 0.02, 0.48, TABLE_TOP), (x + 0.02, 0.52, TABLE_TOP + 0.04))
     else:
         assert result is None
+
+
+@pytest.mark.parametrize(("gap", "crowding"), [(ROOM - 0.005, 2), (ROOM + 0.005, 0)])
+def test_a_workable_placement_with_little_room_to_a_neighbour_is_crowded(gap, crowding):
+    lo, hi = boxes()
+    x = -0.175 + gap + 0.02  # b's left face ``gap`` right of a's right face
+    out = place_batch(lo[None], hi[None], np.array([B]), np.array([x]), np.array([0.5]),
+                      np.array([TABLE_TOP]), HOSTS)  # fmt: skip
+    assert out.works[0] and out.crowding[0] == crowding
+
+
+@pytest.mark.parametrize(("room", "crowding"), [(EDGE_ROOM - 0.005, 1), (EDGE_ROOM + 0.005, 0)])
+def test_a_workable_placement_near_its_carriers_edge_is_less_crowded(room, crowding):
+    """Near the edge ranks between roomy and near a neighbour."""
+    lo, hi = boxes()
+    x = 0.4 - room - 0.02  # b's right face ``room`` in from the table's right edge
+    out = place_batch(lo[None], hi[None], np.array([B]), np.array([x]), np.array([0.8]),
+                      np.array([TABLE_TOP]), HOSTS)  # fmt: skip
+    assert out.works[0] and out.crowding[0] == crowding
+
+
+def test_a_placement_well_inside_a_container_is_not_crowded():
+    lo, hi = boxes()
+    out = place_batch(lo[None], hi[None], np.array([B]), np.array([0.2]), np.array([0.6]),
+                      np.array([TABLE_TOP + CONTAINER_FLOOR]), HOSTS)  # fmt: skip
+    assert out.works[0] and out.crowding[0] == 0
 
 
 def test_a_part_beside_the_spot_keeps_the_clearance_an_object_does():

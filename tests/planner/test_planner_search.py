@@ -26,6 +26,7 @@ from neurosym.grounding import literal_probabilities
 from neurosym.lang.domain import default_domain
 from neurosym.planner.actions import Action
 from neurosym.planner.choices import Choice
+from neurosym.planner.placement import EDGE_ROOM, ROOM
 from neurosym.planner.scoring import score_prediction
 from neurosym.planner.search import BestFirstSearch, Clock, SearchConfig
 
@@ -246,6 +247,30 @@ def test_proposals_the_boxes_accept_come_first():
     # The proposals the geometry turned down are on the node, by reason.
     assert node.rejected.get("occupied", 0) > 0
     assert node.rejected_examples and node.rejected_examples[0].skill == "pick_place"
+
+
+def test_roomy_placements_come_before_crowded_ones():
+    """Of the workable spots beside the crate, those leaving ROOM to it and EDGE_ROOM to
+    the tray's edges are kept first: a partial view sees an object's far side short, and a
+    crowded spot may meet it or tip off."""
+    top = plankit.TABLE_TOP
+    crate = ("object", "box", (0.1, 0.5, top + 0.02), (0.16, 0.74, top + 0.1))
+    s = plankit.make_scene(
+        {"table": plankit._TABLE, "tray": plankit._TRAY, "red_box": plankit._RED, "crate": crate}
+    )
+    successor = plankit.oracle()
+    planner = BestFirstSearch(
+        successor, s, plankit.goal("on(red_box, tray)", s), default_domain(), SearchConfig()
+    )
+    root = successor.initial(s)
+    red, tray = s.index("red_box"), s.index("tray")
+    node = planner._add(None, None, root, 0, planner_scores(planner, root), 0.0)
+    params, outcome = planner._params(node, [Choice("pick_place", red, tray)], root, 0, 8)
+    assert outcome.works.all() and not outcome.crowding.any()
+    # red_box is 6 cm wide: its sides lie ROOM right of the crate's, EDGE_ROOM in from the tray's.
+    assert np.all(params[:, 0] - 0.03 >= 0.16 + ROOM - 1e-9)
+    assert np.all(params[:, 0] + 0.03 <= 0.34 - EDGE_ROOM + 1e-9)
+    assert np.all(np.abs(params[:, 1] - 0.62) <= 0.12 - EDGE_ROOM - 0.03 + 1e-9)
 
 
 def planner_scores(planner, pred):

@@ -13,6 +13,7 @@ from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.lang.domain import default_domain
 from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
+from neurosym.planner.placement import place_batch
 from neurosym.planner.surfaces import (
     AIM_REACH,
     Surfaces,
@@ -134,6 +135,23 @@ def test_a_cut_out_is_no_surface():
     })  # fmt: skip
     assert judge(s, 0.0, 0.6) == "no_surface"
     assert judge(s, 0.25, 0.6) == ""
+
+
+def test_a_footprint_partly_over_a_cut_out_works_but_is_crowded():
+    """Half a footprint may hang over a gap (SUPPORT_FRACTION); the search takes spots
+    wholly over the seen surface first (placement.Outcome.crowding)."""
+    hole = lambda x, y: (np.abs(x) < 0.1) & (np.abs(y - 0.6) < 0.1)  # noqa: E731
+    top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
+    s = scene({
+        "desk": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
+        "box": ("object", "box", cube((-0.05, 0.33, TOP), (0.05, 0.43, TOP + 0.1))),
+    })  # fmt: skip
+    geometry = SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
+    b, box = s.boxes(), np.array([s.index("box")])
+    for x, crowding in ((0.125, 1), (0.17, 0)):  # the 10 cm box's left side at 7.5, 12 cm
+        xyz = np.array([x]), np.array([0.6]), np.array([TOP])
+        out = place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces)
+        assert out.works[0] and out.crowding[0] == crowding
 
 
 def test_a_recessed_basin_is_no_surface_at_the_rim_height():
