@@ -24,7 +24,7 @@ import numpy as np
 from neurosym.lang.domain import Domain
 from neurosym.planner.containers import frames, known_containers, may_contain
 from neurosym.planner.free_space import CLEARANCE, MIN_POINTS, FreeSpace
-from neurosym.planner.surfaces import Surfaces
+from neurosym.planner.surfaces import SUPPORT_FRACTION, Surfaces
 from neurosym.relations import others_mask, settle_batch
 from neurosym.scene import Scene
 
@@ -395,13 +395,16 @@ def _no_surface(
     x: np.ndarray,
     y: np.ndarray,
     surfaces: Surfaces | None,
+    fraction: float = SUPPORT_FRACTION,
 ) -> np.ndarray:
-    """(B,) the object would rest on its carrier's box top where no surface was seen."""
+    """(B,) the object would rest on its carrier's box top where no surface was seen (under
+    more than ``1 - fraction`` of its footprint, or under its centre)."""
     if surfaces is None:
         return np.zeros(len(o), bool)
     rows = np.arange(len(o))
     half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
-    return _on_carrier_top(hi, carrier, bottom) & ~surfaces.support(lo, carrier, x, y, half)
+    supported = surfaces.support(lo, carrier, x, y, half, fraction)
+    return _on_carrier_top(hi, carrier, bottom) & ~supported
 
 
 def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> np.ndarray:
@@ -432,10 +435,7 @@ def _crowding(
     inner_lo, inner_hi = lo[rows, c, :2] + EDGE_ROOM, hi[rows, c, :2] - EDGE_ROOM
     within = np.all((lo[rows, o, :2] >= inner_lo) & (hi[rows, o, :2] <= inner_hi), axis=1)
     edge = (carrier >= 0) & ~within
-    if surfaces is not None:
-        half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
-        whole = surfaces.support(lo, carrier, x, y, half, fraction=1.0)
-        edge |= _on_carrier_top(hi, carrier, bottom) & ~whole
+    edge |= _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces, fraction=1.0)
     crowding = edge.astype(np.int8)
     crowding[collides_batch(lo, hi, o, hosts.walls, ROOM)] = 2
     return crowding
