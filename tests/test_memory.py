@@ -634,9 +634,11 @@ def test_a_loop_says_where_its_first_plan_rests_things_on_a_top_seen_edge_on() -
         scene = dataclasses.replace(make_scene(), extra={"camera_to_world": pose})
         lines: list[str] = []
         episode = run_closed_loop(
-            Still(), "left(red_box, blue_box)", domain, successor, config, report=lines.append,
+            Still(), "front(red_box, blue_box)", domain, successor, config, report=lines.append,
             first=scene,
         )  # fmt: skip
+        # (Seen level with the top, this table's surface is a strip behind its front edge:
+        # `front` plans under every search seed, `left` under half of them.)
         assert episode.steps[0].step.support == "table"
         said[height] = [line for line in lines if "guessed, not seen" in line]
     low, high = said.values()
