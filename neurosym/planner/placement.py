@@ -386,25 +386,34 @@ def balanced_batch(
     return (carrier < 0) | over
 
 
-def _no_surface(
+def _coverage(
     lo: np.ndarray,
     hi: np.ndarray,
     o: np.ndarray,
     carrier: np.ndarray,
-    bottom: np.ndarray,
     x: np.ndarray,
     y: np.ndarray,
     surfaces: Surfaces | None,
-    fraction: float = SUPPORT_FRACTION,
 ) -> np.ndarray:
-    """(B,) the object would rest on its carrier's box top where no surface was seen (under
-    more than ``1 - fraction`` of its footprint, or under its centre)."""
+    """(B,) the share of ``o``'s footprint at (x, y) over its carrier's seen surface
+    (:meth:`Surfaces.coverage`; None: boxes only, all of it)."""
     if surfaces is None:
-        return np.zeros(len(o), bool)
+        return np.ones(len(o))
     rows = np.arange(len(o))
     half = (hi[rows, o, :2] - lo[rows, o, :2]) / 2.0
-    supported = surfaces.support(lo, carrier, x, y, half, fraction)
-    return _on_carrier_top(hi, carrier, bottom) & ~supported
+    return surfaces.coverage(lo, carrier, x, y, half)
+
+
+def _no_surface(
+    hi: np.ndarray,
+    carrier: np.ndarray,
+    bottom: np.ndarray,
+    coverage: np.ndarray,
+    fraction: float = SUPPORT_FRACTION,
+) -> np.ndarray:
+    """(B,) the object would rest on its carrier's box top where no surface was seen: under
+    more than ``1 - fraction`` of its footprint (``coverage``), or under its centre."""
+    return _on_carrier_top(hi, carrier, bottom) & (coverage < fraction)
 
 
 def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> np.ndarray:
@@ -414,19 +423,12 @@ def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> 
 
 
 def _crowding(
-    lo: np.ndarray,
-    hi: np.ndarray,
-    o: np.ndarray,
-    carrier: np.ndarray,
-    bottom: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    hosts: Hosts,
-    surfaces: Surfaces | None,
-) -> np.ndarray:
+    lo: np.ndarray, hi: np.ndarray, o: np.ndarray, carrier: np.ndarray, hosts: Hosts,
+    off_surface: np.ndarray,
+) -> np.ndarray:  # fmt: skip
     """(B,) how little room ``o``, placed (its box in ``lo``/``hi``), leaves: 2 less than
     :data:`ROOM` to another segment; else 1 less than :data:`EDGE_ROOM` to its carrier's
-    edge, or resting partly where no surface was seen; else 0.
+    edge, or resting partly where no surface was seen (``off_surface``); else 0.
 
     Room to the neighbours ranks first: a way blocked by what a partial view
     missed is the commonest failure of found plans, and the search should not
@@ -434,9 +436,7 @@ def _crowding(
     rows, c = np.arange(len(o)), np.maximum(carrier, 0)
     inner_lo, inner_hi = lo[rows, c, :2] + EDGE_ROOM, hi[rows, c, :2] - EDGE_ROOM
     within = np.all((lo[rows, o, :2] >= inner_lo) & (hi[rows, o, :2] <= inner_hi), axis=1)
-    edge = (carrier >= 0) & ~within
-    edge |= _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces, fraction=1.0)
-    crowding = edge.astype(np.int8)
+    crowding = (((carrier >= 0) & ~within) | off_surface).astype(np.int8)
     crowding[collides_batch(lo, hi, o, hosts.walls, ROOM)] = 2
     return crowding
 
@@ -470,16 +470,18 @@ def place_batch(
     occupied |= _on_carrier_top(hi, carrier, bottom) & (bottom > z + RELEASE_SLACK)
     if free is not None:
         occupied |= free.blocked(spot_lo[rows, o], spot_hi[rows, o])
+    coverage = _coverage(lo, hi, o, carrier, x, y, surfaces)
     reason = _first_failure(
         ("slide_out", slide_out_blocked_batch(lo, hi, o, hosts.walls, free)),
         ("occupied", occupied),
         ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls, free)),
         ("drop", z - bottom > DROP_LIMIT),
         ("overhang", ~balanced_batch(lo, hi, carrier, x, y)),
-        ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
+        ("no_surface", _no_surface(hi, carrier, bottom, coverage)),
     )
     new_lo[:, 2] = bottom
-    crowding = _crowding(spot_lo, spot_hi, o, carrier, bottom, x, y, hosts, surfaces)
+    off_surface = _no_surface(hi, carrier, bottom, coverage, fraction=1.0)
+    crowding = _crowding(spot_lo, spot_hi, o, carrier, hosts, off_surface)
     return Outcome(reason, new_lo, new_lo + size, carrier, crowding)
 
 
@@ -523,11 +525,12 @@ def push_batch(
         end_lo, end_hi, o, x, y, start_lo[:, 2], hosts.hosts, hosts.open_tops, hosts.topless
     )
     off = (start_lo[:, 2] - bottom > DROP_LIMIT) | ~balanced_batch(lo, hi, carrier, x, y)
+    coverage = _coverage(lo, hi, o, carrier, x, y, surfaces)
     reason = _first_failure(
         ("pusher_room", no_room),
         ("path_blocked", blocked),
         ("off_support", off),
-        ("no_surface", _no_surface(lo, hi, o, carrier, bottom, x, y, surfaces)),
+        ("no_surface", _no_surface(hi, carrier, bottom, coverage)),
     )
     reason[still] = 0
     return Outcome(reason, end_lo[rows, o], end_hi[rows, o], carrier, np.zeros(len(o), np.int8))

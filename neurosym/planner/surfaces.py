@@ -214,22 +214,23 @@ class Surfaces:
             self.made[i] = True
 
     def support(
-        self,
-        lo: np.ndarray,
-        carrier: np.ndarray,
-        x: np.ndarray,
-        y: np.ndarray,
-        half: np.ndarray,
-        fraction: float = SUPPORT_FRACTION,
+        self, lo: np.ndarray, carrier: np.ndarray, x: np.ndarray, y: np.ndarray, half: np.ndarray
     ) -> np.ndarray:
-        """(B,) a footprint of half-sides ``half`` (B, 2) centred at (x, y) rests on the carrier.
+        """(B,) a footprint of half-sides ``half`` (B, 2) centred at (x, y) rests on the carrier:
+        :data:`SUPPORT_FRACTION` of it over seen surface (:meth:`coverage`)."""
+        return self.coverage(lo, carrier, x, y, half) >= SUPPORT_FRACTION
+
+    def coverage(
+        self, lo: np.ndarray, carrier: np.ndarray, x: np.ndarray, y: np.ndarray, half: np.ndarray
+    ) -> np.ndarray:
+        """(B,) the share of a footprint of half-sides ``half`` (B, 2) centred at (x, y) that
+        lies over the carrier's seen surface cells.
 
         ``lo`` (B, S, 3) are the rows' boxes, ``carrier`` (B,) segment indices
-        (negative: the floor, which is everywhere).  The cell under the centre
-        must be top surface, ``fraction`` of the footprint's
-        cells too, and the centre :data:`SUPPORT_MARGIN` inside the surface
-        around it (:meth:`_surrounds`); segments without a map rest things
-        anywhere on their box.
+        (negative: the floor, which is everywhere: 1).  The share is 0 unless the
+        cell under the centre is top surface and the centre lies
+        :data:`SUPPORT_MARGIN` inside the surface around it (:meth:`_surrounds`);
+        segments without a map rest things anywhere on their box (1).
         """
         rows = np.arange(len(carrier))
         c = np.maximum(carrier, 0)
@@ -248,15 +249,14 @@ class Surfaces:
         k = self.count
         held = k[c, b[:, 0], b[:, 1]] - k[c, a[:, 0], b[:, 1]] - k[c, b[:, 0], a[:, 1]]
         held = held + k[c, a[:, 0], a[:, 1]]
-        ok = centre_ok & (held >= fraction * total)
-        ok &= self._surrounds(c, ci, centre - origin)
-        return (carrier < 0) | ~self.mapped[c] | ok
+        share = np.where(centre_ok & self._surrounds(c, ci, centre - origin), held / total, 0.0)
+        return np.where((carrier < 0) | ~self.mapped[c], 1.0, share)
 
     def _surrounds(self, c: np.ndarray, ci: np.ndarray, at: np.ndarray) -> np.ndarray:
         """(B,) surface points of the 3x3 cells around ``at`` lie all round it.
 
         ``at`` (B, 2) is relative to segment ``c``'s box corner and lies in
-        cell ``ci``; the maps of ``c`` are made (:meth:`support`).  A point set
+        cell ``ci``; the maps of ``c`` are made (:meth:`coverage`).  A point set
         surrounds a centre when every quadrant around it holds one of its
         points; with each point at least :data:`SUPPORT_MARGIN` away along both
         axes, the whole square of that half-side around the centre lies inside
@@ -509,8 +509,9 @@ def edge_on_tops(scene: Scene, segments: Iterable[int]) -> dict[int, float]:
     boxes, counts = surface_boxes(scene), scene.point_counts
     out = {}
     for i in segments:
-        if counts[i] and _edge_on(eye, boxes.lo[i], boxes.hi[i]):
-            out[i] = top_elevation(eye, boxes.lo[i], boxes.hi[i])
+        elevation = top_elevation(eye, boxes.lo[i], boxes.hi[i])
+        if counts[i] and elevation < MIN_ELEVATION:
+            out[i] = elevation
     return out
 
 
