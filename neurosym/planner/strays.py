@@ -9,14 +9,21 @@ the planner's geometry takes its box from its main body: the points are
 split into groups that no gap of :data:`STRAY_GAP` separates, and a group
 with fewer than :data:`STRAY_SHARE` of the largest group's points is left
 out.  Two halves of an object that something thin hides the middle of are
-both kept (neither is much smaller than the other).  Furniture is left as
-it is: a table's legs are seen apart from its top, and they are the table.
+both kept (neither is much smaller than the other).  Furniture keeps its
+patches: a table's legs are seen apart from its top, and they are the table.
+
+What furniture loses are the points above its top (:func:`top_height`): a
+noisy depth camera leaves a few of a desk's points 1-7 cm above it where
+depth jumps at an edge.  They lifted the desk's box, so that a placement was
+released that far above the desk (a tall bottle dropped 7 cm and toppled)
+and the box's top was not where anything rests.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from neurosym.planner.surfaces import top_height
 from neurosym.scene import Scene
 
 #: Points of one body lie closer than this (metres) to another point of it.
@@ -72,11 +79,14 @@ def _lookup(cells: np.ndarray, wanted: np.ndarray) -> np.ndarray:
 
 
 def without_strays(scene: Scene, movable: np.ndarray) -> Scene:
-    """The scene with each object's (``movable`` (S,)) stray patches left out; itself where
-    no object has one."""
+    """The scene with each object's (``movable`` (S,)) stray patches and the points above
+    each piece of furniture's top left out; itself where there are none."""
+    movable = np.asarray(movable, bool)
     keep = np.ones(len(scene.points), bool)
-    for i in np.flatnonzero(np.asarray(movable, bool)):
+    for i in range(scene.num_segments):
         own = np.flatnonzero(scene.segment == i)
-        if len(own):
-            keep[own] = main_body(scene.points[own])
+        if not len(own):
+            continue
+        pts = scene.points[own]
+        keep[own] = main_body(pts) if movable[i] else pts[:, 2] <= top_height(pts[:, 2])
     return scene if keep.all() else scene.keeping(keep)

@@ -78,6 +78,9 @@ TOP_TOLERANCE = 0.015
 #: lies within :data:`TOP_TOLERANCE` under: one flying pixel above a desk is no top.
 TOP_COMPANY = 0.002
 TOP_COMPANY_MIN = 3
+#: ... and the same share (no minimum) within this much (metres) under: a noisy camera's
+#: flying pixels spread over a centimetre or two above a desk, its top's points do not.
+TOP_WINDOW = 0.005
 #: Smallest and largest cell side (metres); in between, cells hold a few points each.
 CELL_MIN, CELL_MAX = 0.02, 0.06
 #: Cells per point spacing: a cell is this many times the mean spacing of the top points.
@@ -325,10 +328,20 @@ def surface_boxes(scene: Scene) -> Boxes:
 
 def top_height(z: np.ndarray) -> float:
     """The highest of the heights ``z`` under which :data:`TOP_COMPANY` of them (at least
-    :data:`TOP_COMPANY_MIN`) lie within :data:`TOP_TOLERANCE`; the highest where none is."""
+    :data:`TOP_COMPANY_MIN`) lie within :data:`TOP_TOLERANCE`, and that share within
+    :data:`TOP_WINDOW`; the highest where none is.
+
+    The window alone would do for a desk of thousands of points, but it would lower the
+    top of a sparse object (a mesh seen from the side has a point every centimetre or
+    so), where the minimum of three decides; the share, a handful of a desk's points,
+    is what a few flying pixels spread over the tolerance can reach, and not the window.
+    """
     up = np.sort(np.asarray(z, float))
-    company = np.arange(1, len(up) + 1) - np.searchsorted(up, up - TOP_TOLERANCE, side="left")
-    enough = np.flatnonzero(company >= max(TOP_COMPANY_MIN, TOP_COMPANY * len(up)))
+    rank = np.arange(1, len(up) + 1)
+    company = rank - np.searchsorted(up, up - TOP_TOLERANCE, side="left")
+    close = rank - np.searchsorted(up, up - TOP_WINDOW, side="left")
+    share = TOP_COMPANY * len(up)
+    enough = np.flatnonzero((company >= max(TOP_COMPANY_MIN, share)) & (close >= share))
     return float(up[enough[-1]] if len(enough) else up[-1])
 
 

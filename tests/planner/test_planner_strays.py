@@ -1,9 +1,11 @@
-"""Stray patches: the planner's geometry takes an object's box from its main body."""
+"""Stray patches: the planner's geometry takes an object's box from its main body, and a
+piece of furniture's from the points up to its top."""
 
 from __future__ import annotations
 
 import numpy as np
 import plankit
+import pytest
 from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.planner.strays import STRAY_GAP, main_body, without_strays
@@ -54,3 +56,19 @@ def test_the_planner_carries_the_main_body_box():
     pred = plankit.oracle().initial(s)
     assert np.allclose(pred.lo[0, 1, :2], BODY_LO[:2], atol=1e-6)
     assert np.allclose(pred.hi[0, 1], BODY_HI, atol=1e-6)
+
+
+def test_furniture_loses_the_flying_pixels_above_its_top():
+    # A streak a noisy camera leaves 4-7 cm above a desk's edge, fewer points within 5 mm
+    # of each other than TOP_COMPANY of the desk's: no top, and not the desk's box.
+    streak = np.column_stack([np.full(12, 0.3), np.linspace(0.50, 0.52, 12),
+                              np.linspace(TOP + 0.04, TOP + 0.07, 12)])  # fmt: skip
+    table = np.concatenate([grid(-0.4, 0.4, 0.3, 0.9, TOP), legs(-0.4, 0.4, 0.3, 0.9), streak])
+    s = scene({"table": ("environment", "support", table),
+               "box": ("object", "box", cube(BODY_LO, BODY_HI))})  # fmt: skip
+    assert s.boxes().hi[0, 2] == pytest.approx(TOP + 0.07)
+    clean = without_strays(s, s.movable())
+    assert clean.boxes().hi[0, 2] == pytest.approx(TOP)
+    assert np.array_equal(clean.boxes().lo, s.boxes().lo)  # its legs and the box are kept
+    pred = plankit.oracle().initial(s)
+    assert pred.hi[0, 0, 2] == pytest.approx(TOP)  # so a placement is released on the desk

@@ -16,6 +16,7 @@ from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
 from neurosym.planner.placement import place_batch
 from neurosym.planner.surfaces import (
     AIM_REACH,
+    TOP_COMPANY,
     Surfaces,
     camera_eye,
     convex_hull,
@@ -250,10 +251,34 @@ def test_one_flying_pixel_above_a_top_leaves_its_map_as_it_was(height):
     assert top_height(s.segment_points(0)[:, 2]) == pytest.approx(TOP)
 
 
+def test_flying_pixels_spread_above_a_noisy_top_leave_its_map_as_it_was():
+    # A noisy camera scatters the desk's top over a few millimetres and leaves a few of
+    # its points 1-2.5 cm above it, as many as TOP_COMPANY asks for within TOP_TOLERANCE.
+    # Against their height the desk would have no map and its missing corner would carry.
+    s = l_desk()
+    rng = np.random.default_rng(0)
+    desk = s.segment_points(0).copy()
+    on_top = desk[:, 2] == TOP
+    desk[on_top, 2] += rng.uniform(-0.002, 0.002, int(on_top.sum()))
+    n = int(np.ceil(TOP_COMPANY * (len(desk) + 8)))
+    flying = np.column_stack([np.linspace(-0.3, 0.3, n), np.full(n, 0.35),
+                              np.linspace(TOP + 0.012, TOP + 0.025, n)])  # fmt: skip
+    noisy = scene({
+        "desk": ("environment", "support", np.concatenate([desk, flying])),
+        "box": ("object", "box", s.segment_points(1)),
+    })  # fmt: skip
+    assert top_height(noisy.segment_points(0)[:, 2]) == pytest.approx(TOP, abs=0.003)
+    z = TOP + 0.025  # released at the box's top
+    assert judge(noisy, -0.2, 0.75, z) == ""
+    assert judge(noisy, 0.2, 0.75, z) == "no_surface"
+
+
 def test_a_top_is_the_highest_height_with_company():
     z = np.concatenate([np.full(500, 0.40), np.linspace(0.0, 0.39, 200), [0.43]])
     assert top_height(z) == pytest.approx(0.40)  # one point above is no top
     assert top_height(np.array([0.1, 0.2])) == pytest.approx(0.2)  # too few to tell: the highest
+    # an object's side seen a point every 5 mm: TOP_WINDOW asks only the share, not three
+    assert top_height(np.linspace(0.0, 0.1, 21)) == pytest.approx(0.1)
 
 
 def test_the_camera_pose_must_be_a_matrix():
