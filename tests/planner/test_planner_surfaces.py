@@ -260,7 +260,7 @@ def test_flying_pixels_spread_above_a_noisy_top_leave_its_map_as_it_was():
     desk = s.segment_points(0).copy()
     on_top = desk[:, 2] == TOP
     desk[on_top, 2] += rng.uniform(-0.002, 0.002, int(on_top.sum()))
-    n = int(np.ceil(TOP_COMPANY * (len(desk) + 8)))
+    n = int(np.ceil(TOP_COMPANY * len(desk))) + 1  # the share of the desk and them
     flying = np.column_stack([np.linspace(-0.3, 0.3, n), np.full(n, 0.35),
                               np.linspace(TOP + 0.012, TOP + 0.025, n)])  # fmt: skip
     noisy = scene({
