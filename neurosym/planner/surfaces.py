@@ -143,7 +143,7 @@ class Surfaces:
     :data:`DIRECTIONS` (relative to the box corner).  Those four are filled
     per segment on first use (``made`` (S,) says which are), since a plan
     places things on a few of a scene's segments: read a map through
-    :meth:`surface`, :meth:`support` or :meth:`aims`.
+    :meth:`surface`, :meth:`coverage` or :meth:`aims`.
     """
 
     cell: np.ndarray
@@ -216,18 +216,12 @@ class Surfaces:
             self.count[i, 1:, 1:] = self.top[i].cumsum(axis=0).cumsum(axis=1)
             self.made[i] = True
 
-    def support(
-        self, lo: np.ndarray, carrier: np.ndarray, x: np.ndarray, y: np.ndarray, half: np.ndarray
-    ) -> np.ndarray:
-        """(B,) a footprint of half-sides ``half`` (B, 2) centred at (x, y) rests on the carrier:
-        :data:`SUPPORT_FRACTION` of it over seen surface (:meth:`coverage`)."""
-        return self.coverage(lo, carrier, x, y, half) >= SUPPORT_FRACTION
-
     def coverage(
         self, lo: np.ndarray, carrier: np.ndarray, x: np.ndarray, y: np.ndarray, half: np.ndarray
     ) -> np.ndarray:
         """(B,) the share of a footprint of half-sides ``half`` (B, 2) centred at (x, y) that
-        lies over the carrier's seen surface cells.
+        lies over the carrier's seen surface cells (it rests there from
+        :data:`SUPPORT_FRACTION` on).
 
         ``lo`` (B, S, 3) are the rows' boxes, ``carrier`` (B,) segment indices
         (negative: the floor, which is everywhere: 1).  The share is 0 unless the

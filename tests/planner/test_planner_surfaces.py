@@ -16,6 +16,7 @@ from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
 from neurosym.planner.placement import place_batch
 from neurosym.planner.surfaces import (
     AIM_REACH,
+    SUPPORT_FRACTION,
     TOP_COMPANY,
     Surfaces,
     camera_eye,
@@ -88,7 +89,9 @@ def test_a_map_is_made_on_first_use_and_as_when_all_are_made():
         eager.surface(i)
     b = s.boxes()
     rows = np.zeros(1, int)  # a footprint on the desk asks for the desk's map, not the box's
-    ok = lazy.support(b.lo[None], rows, np.array([-0.2]), np.array([0.75]), np.full((1, 2), 0.02))
+    xy, half = (np.array([-0.2]), np.array([0.75])), np.full((1, 2), 0.02)
+    share = lazy.coverage(b.lo[None], rows, *xy, half)
+    ok = share >= SUPPORT_FRACTION
     assert ok.all() and lazy.made.tolist() == [True, False]
     assert lazy.surface(0).sum() > 0
     for name in ("top", "count", "extremes"):
