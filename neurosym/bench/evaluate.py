@@ -11,9 +11,10 @@ planner finds the goal already reached, when it has no step to try, or when its
 step budget or wall clock is spent.
 
 Each task's result is one JSON file, written when the task finishes, named
-after the task and stamped with the task's fingerprint and the
-configuration: a rerun skips what is done, and a result never silently
-belongs to another task set or configuration.
+after the task and stamped with the task's fingerprint, the configuration
+and the digest of the model's files: a rerun skips what is done, and a result
+never silently belongs to another task set, configuration or model (a model
+retrained into the same folder is another model).
 
 The world is rebuilt from the task's scene, camera included (it travels in
 the scene's ``sim`` record), so a task drawn with another camera range is
@@ -171,6 +172,8 @@ class TaskResult:
     partial_success: bool | None = None
     #: For "no plan": which budget ran out (neurosym.planner.budget), empty otherwise.
     exhausted: str = ""
+    #: SHA-256 of the model folder's files ("oracle" for the oracle): what planned it.
+    model_digest: str = ""
 
     def as_json(self) -> dict:
         return {"format": RESULT_FORMAT, **asdict(self)}
@@ -431,17 +434,21 @@ def _work(shared: _Shared, job: _Job) -> TaskResult:
         for name, data in job.files.items():
             (Path(work) / name).write_bytes(data)
         try:
-            return run_task(replace(job.task, folder=Path(work)), shared.config, successor, domain)
+            task = replace(job.task, folder=Path(work))
+            result = run_task(task, shared.config, successor, domain)
         except NeurosymError as exc:  # name the task's own files, not this private copy
             raise NeurosymError(str(exc).replace(work, str(job.task.folder))) from None
+    result.model_digest = shared.digest
+    return result
 
 
 def save_result(result: TaskResult, path: Path) -> None:
     write_text(path, json.dumps(result.as_json(), indent=1) + "\n")
 
 
-def _done(path: Path, task: Task, config: EvalConfig) -> TaskResult | None:
-    """The finished result of ``task`` under ``config`` at ``path``, if there is one."""
+def _done(path: Path, task: Task, config: EvalConfig, digest: str) -> TaskResult | None:
+    """The finished result of ``task`` under ``config`` and the model ``digest`` names at
+    ``path``, if there is one."""
     if not path.is_file():
         return None
     data = read_json(path, "benchmark result")
@@ -456,6 +463,12 @@ def _done(path: Path, task: Task, config: EvalConfig) -> TaskResult | None:
     if result.fingerprint != task.fingerprint():
         raise NeurosymError(
             f"{path} belongs to another version of {task.id} (its scene or goal changed); "
+            "use another --out, or delete the folder to start over."
+        )
+    if result.model_digest != digest:
+        raise NeurosymError(
+            f"{path} was planned by another model (its files' digest is "
+            f"{result.model_digest[:12] or 'not recorded'}, the model now is {digest[:12]}); "
             "use another --out, or delete the folder to start over."
         )
     return result
@@ -483,7 +496,7 @@ def evaluate(
     results: dict[str, TaskResult] = {}
     todo = []
     for task in tasks.tasks:
-        done = _done(out / f"{task.id}.json", task, config)
+        done = _done(out / f"{task.id}.json", task, config, shared.digest)
         if done is None:
             files = ("scene.npz", "goal.g")
             todo.append(_Job(task, {name: (task.folder / name).read_bytes() for name in files}))

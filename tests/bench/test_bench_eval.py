@@ -6,6 +6,7 @@ import json
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,20 @@ def test_rerun_skips_finished_tasks(oracle_run, tiny_tasks, monkeypatch):
     assert ran == ["task_0002"] and [r.id for r in again] == [r.id for r in results]
     with pytest.raises(NeurosymError, match="another configuration"):
         evaluate(tiny_tasks, EvalConfig(model="oracle", planner="random"), folder)
+
+
+def test_a_model_retrained_into_the_same_folder_is_another_model(tiny_tasks, tmp_path):
+    model = tmp_path / "model"
+    shutil.copytree(Path(evaluate_module.__file__).parents[1] / "models" / "default", model)
+    one = replace(tiny_tasks, tasks=tiny_tasks.tasks[:1])
+    config = EvalConfig(model=str(model), planner="best-first")
+    (first,) = evaluate(one, config, tmp_path / "results")
+    assert len(first.model_digest) == 64
+    assert evaluate(one, config, tmp_path / "results") == [first]  # the same files: resumed
+    with (model / "metrics.json").open("a") as f:  # retrained: the same path, other files
+        f.write(" ")
+    with pytest.raises(NeurosymError, match="another model"):
+        evaluate(one, config, tmp_path / "results")
 
 
 def test_cli_eval_writes_summary_chart_and_reuses_results(oracle_run, tiny_tasks, capsys):
