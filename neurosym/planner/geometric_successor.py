@@ -11,7 +11,7 @@ oracle alike:
 - **Boxes along the branch.**  A child's boxes are its parent's, moved by
   the model's predicted centre *change* over that one step (the pose head's
   absolute error on a part seen from one side reaches 15 cm; its change is
-  nearly exact) where a movable segment moves by at least
+  nearly exact) where a movable segment moves across by at least
   :data:`MOTION_DEADBAND`, and the acted-on object's box is where the skill
   puts it.  A placed object keeps its placed box through later steps.
 - **The discount.**  Relations the boxes contradict keep
@@ -254,9 +254,15 @@ def _motion(change: np.ndarray, movable: np.ndarray) -> np.ndarray:
 
     Furniture does not move, and a change below :data:`MOTION_DEADBAND` is
     the pose head's noise, not motion: carried along a branch, such noise
-    would add up step by step and drift every box.
+    would add up step by step and drift every box.  So is a change of height:
+    the box that a step gives the object it acts on replaces the predicted one,
+    and what it does not act on is pushed aside, across.  Of the changes above
+    the deadband of objects a step does not touch, most are the model's
+    sinking of 1-3 cm (after a push, a can in a bin sinks a centimetre, and its
+    box then stands on the table: "on the table" holds for the boxes as well).
     """
     change = np.where(np.isfinite(change), change, 0.0)
+    change[..., 2] = 0.0
     moving = (np.linalg.norm(change, axis=-1) >= MOTION_DEADBAND) & movable[None, :]
     return np.where(moving[..., None], change, 0.0)
 

@@ -253,9 +253,18 @@ class BestFirstSearch(Planner):
         # Node id -> choices left for its second, deferred expansion.
         self.deferred: dict[int, list[Choice]] = {}
 
-    def _key(self, pred: Prediction, i: int) -> bytes:
-        """States with the same relations are the same to the goal: keep the best one."""
-        return np.packbits(pred.relations[i] >= BELIEF).tobytes()
+    def _key(self, pred: Prediction, i: int, literals: np.ndarray) -> bytes:
+        """States with the same relations that meet the same goal literals (``literals``, the
+        state's probabilities) are the same to the goal: keep the first, the best of its
+        expansion.
+
+        The relations are read at :data:`~neurosym.grounding.BELIEF` and the goal at
+        its threshold, so a state whose literal reads 0.5 and one where it reads 0.99
+        share their relations; keyed by those alone, the second, a goal, was dropped as
+        seen.
+        """
+        met = np.asarray(literals) >= self.config.threshold
+        return np.packbits(pred.relations[i] >= BELIEF).tobytes() + np.packbits(met).tobytes()
 
     def _focus(self, pred: Prediction, index: int) -> set[int] | None:
         """The goal's objects and, transitively, what rests on or against them."""
@@ -471,7 +480,7 @@ class BestFirstSearch(Planner):
                 break
         children: list[Node] = []
         for _, _, part, child_pred, j, scores, h in sorted(generated, key=lambda g: g[:2]):
-            key = self._key(child_pred, j)
+            key = self._key(child_pred, j, scores.literals[j])
             if key in self.seen:
                 continue
             self.seen.add(key)
@@ -556,7 +565,7 @@ class BestFirstSearch(Planner):
         self.scene_movable = root_pred.movable[0]
         h = root_scores.heuristic + self._blocked(root_pred, root_scores)
         root = self._add(None, None, root_pred, 0, root_scores, float(h[0]))
-        self.seen.add(self._key(root_pred, 0))
+        self.seen.add(self._key(root_pred, 0, root_scores.literals[0]))
         frontier: list[tuple[float, int]] = [(root.priority, root.id)]
         found: Node | None = root if root.goal else None
         at_limit = 0

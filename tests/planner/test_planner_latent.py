@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -251,3 +252,40 @@ def test_a_placed_object_keeps_its_placed_box_in_later_steps():
     np.testing.assert_array_equal(two.lo[0, red], placed)
     # Furniture never moves, whatever the pose head says.
     np.testing.assert_array_equal(two.lo[0, [tray, table]], root.lo[0, [tray, table]])
+
+
+class Nudged:
+    """The shipped model, its pose head putting one segment ``change`` away from where it
+    read it in the observation."""
+
+    def __init__(self, domain, segment: int, change: tuple[float, float, float]) -> None:
+        self.model, self.segment = LearnedModel.load(None, domain), segment
+        self.change, self.name = np.array(change), "nudged"
+
+    def encode(self, scene):
+        out = self.model.encode(scene)
+        self.seen = out.centre[0, self.segment]
+        return out
+
+    def step(self, states, actions):
+        out = self.model.step(states, actions)
+        centre = out.centre.copy()
+        centre[:, self.segment] = self.seen + self.change
+        return replace(out, centre=centre)
+
+
+def test_an_untouched_object_moves_across_but_keeps_its_height():
+    # After a push the pose head sinks a can in a bin by a centimetre or two; its box would
+    # then stand on the table, and "on the table" would hold for the boxes as well.
+    scene = plankit.flat_scene()
+    domain = plankit.domain()
+    red, green = scene.index("red_box"), scene.index("green_box")
+    push = ActionBatch("push", np.array([green]), np.array([-1]), np.array([[0.0, 0.05]]))
+    for change, moved in [((0.0, 0.0, -0.015), (0.0, 0.0, 0.0)),
+                          ((0.012, 0.0, -0.015), (0.012, 0.0, 0.0))]:  # fmt: skip
+        successor = GeometricSuccessor(Nudged(domain, red, change), domain)
+        root = successor.initial(scene)
+        child = successor.successors(root, 0, push)
+        assert child.valid.all()
+        np.testing.assert_allclose(child.lo[0, red] - root.lo[0, red], moved, atol=1e-6)
+        np.testing.assert_allclose(child.hi[0, red] - root.hi[0, red], moved, atol=1e-6)

@@ -377,3 +377,15 @@ def test_proposals_the_geometry_turned_down_never_reach_the_model():
     assert result.found and verdicts
     assert all(works.all() for works in verdicts)
     assert sum(n.rejected.get("occupied", 0) for n in result.tree.nodes) > 0
+
+
+def test_a_state_meeting_other_goal_literals_is_not_one_seen():
+    # Relations are read at BELIEF and the goal at its threshold: a state whose literal
+    # reads 0.5 and one where it reads 0.99 share their relations, and the second, a goal,
+    # was dropped as seen.
+    s = flat_scene()
+    planner = BestFirstSearch(plankit.oracle(), s, goal("on(red_box, tray)", s),
+                              default_domain(), SearchConfig(threshold=0.7))  # fmt: skip
+    root = plankit.oracle().initial(s)
+    unmet, met, surer = (planner._key(root, 0, np.array([p])) for p in (0.5, 0.99, 0.8))
+    assert unmet != met and met == surer
