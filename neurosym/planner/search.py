@@ -260,8 +260,8 @@ class BestFirstSearch(Planner):
 
         The relations are read at :data:`~neurosym.grounding.BELIEF` and the goal at
         its threshold, so a state whose literal reads 0.5 and one where it reads 0.99
-        share their relations; keyed by those alone, the second, a goal, was dropped as
-        seen.
+        share their relations; keyed by those alone, the second, a goal, would be
+        dropped as seen.
         """
         met = np.asarray(literals) >= self.config.threshold
         return np.packbits(pred.relations[i] >= BELIEF).tobytes() + np.packbits(met).tobytes()
