@@ -376,7 +376,8 @@ class _Shared:
 
     The model travels as bytes (None: the oracle), so that a worker on another
     machine needs neither a copy of it nor a shared file system; ``digest`` names
-    them for the once-per-process load.
+    them for the once-per-process load and is stamped on every result, so that a
+    rerun knows which model planned what it finds.
     """
 
     config: EvalConfig
