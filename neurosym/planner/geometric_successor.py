@@ -30,6 +30,13 @@ oracle alike:
   a later step moves either of them.  A classifier reads a box just put on a
   tray as 0.2 "on" the tray now and then, and the search, not believing what
   its own plan did, ran out of budget ("no plan").
+- **What a step leaves alone.**  Two segments that a step neither acts on,
+  carries, stands against nor moves keep the relations they had before it.
+  The model re-reads every pair after every step, and its reading of pairs
+  nothing touched drifts over a long rollout, until a literal an early step
+  made true no longer passes the goal test and the search ends "no plan".
+
+``discount=False`` leaves the model's relations as it reads them.
 """
 
 from __future__ import annotations
@@ -176,10 +183,12 @@ class GeometricSuccessor:
                 hi += shift
             valid = np.ones(len(actions), bool)
             resting = None if parent.resting is None else parent.resting[rows]
+            moved = np.any(lo != parent.lo[rows], axis=-1)
             if outcome is not None:
                 valid = outcome.works.copy()
                 i = np.flatnonzero(valid)
                 o = np.asarray(actions.target, int)[i]
+                moved[i] |= _disturbed(parent, rows[i], o)
                 lo[i, o], hi[i, o] = outcome.lo[i], outcome.hi[i]
                 resting = _rest(parent.resting_known()[rows], i, o, outcome.carrier[i])
             pred = Prediction(
@@ -194,6 +203,12 @@ class GeometricSuccessor:
                 resting=resting,
             )
             self._relate(pred)
+            if self.discount:
+                # What a step did not disturb keeps its relations: the model's reading of
+                # them drifts over a long rollout, and the segments have not moved.
+                kept = ~(moved[:, :, None] | moved[:, None, :])
+                pred.relations = np.where(kept[..., None], parent.relations[rows],
+                                          pred.relations)  # fmt: skip
             return pred
 
     def _relate(self, pred: Prediction) -> None:
@@ -233,6 +248,19 @@ class GeometricSuccessor:
                 relations[at] = np.where(holds[at], np.maximum(relations[at], RESTING_BELIEF),
                                          relations[at])  # fmt: skip
         pred.relations = relations
+
+
+def _disturbed(parent: Prediction, rows: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """(B, S) the segments a step on object ``o`` of state ``rows`` may move: ``o``, what
+    its box touched before the step (what it carried, or stood against), and what rested
+    on it."""
+    lo, hi = parent.lo[rows], parent.hi[rows]
+    b = np.arange(len(rows))
+    near = touching(lo, hi, CONTACT_GAP, ~parent.scene.movable)[b, o]
+    near &= parent.scene.movable[None, :]
+    near |= parent.resting_known()[rows] == o[:, None]
+    near[b, o] = True
+    return near
 
 
 def _rest(resting: np.ndarray, rows: np.ndarray, o: np.ndarray, carrier: np.ndarray) -> np.ndarray:

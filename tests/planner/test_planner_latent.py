@@ -289,3 +289,37 @@ def test_an_untouched_object_moves_across_but_keeps_its_height():
         assert child.valid.all()
         np.testing.assert_allclose(child.lo[0, red] - root.lo[0, red], moved, atol=1e-6)
         np.testing.assert_allclose(child.hi[0, red] - root.hi[0, red], moved, atol=1e-6)
+
+
+def _pushed(scene, name: str, successor: GeometricSuccessor):
+    """The root and the child after ``name`` is pushed 5 cm to the back."""
+    target = scene.index(name)
+    push = ActionBatch("push", np.array([target]), np.array([-1]), np.array([[0.0, 0.05]]))
+    root = successor.initial(scene)
+    child = successor.successors(root, 0, push)
+    assert child.valid.all()
+    return root.relations[0], child.relations[0]
+
+
+def test_what_a_step_leaves_alone_keeps_its_relations():
+    # The model re-reads every pair after every step, and over a long rollout its reading
+    # of the pairs nothing touched drifts; they have not moved, so their relations hold.
+    scene = plankit.flat_scene()
+    domain = plankit.domain()
+    before, after = _pushed(scene, "green_box", learned(domain))
+    raw_before, raw_after = _pushed(scene, "green_box", learned(domain, discount=False))
+    green = scene.index("green_box")
+    alone = np.ix_(*[[s for s in range(len(scene.names)) if s != green]] * 2)
+    assert np.abs(raw_after - raw_before)[alone].max() > 0.01  # the model's drift
+    np.testing.assert_array_equal(after[alone], before[alone])
+    assert np.abs(after[green] - before[green]).max() > 0.01  # the pushed box is read again
+
+
+def test_what_rests_on_the_object_a_step_moves_is_read_again():
+    # blue_box stands on red_box: a push of red_box may carry it, or drop it.
+    scene = plankit.stacked_scene()
+    before, after = _pushed(scene, "red_box", learned(plankit.domain()))
+    blue, green, tray = (scene.index(n) for n in ("blue_box", "green_box", "tray"))
+    assert not np.array_equal(after[blue, green], before[blue, green])  # read again
+    assert not np.array_equal(after[blue, tray], before[blue, tray])
+    np.testing.assert_array_equal(after[green, tray], before[green, tray])
