@@ -99,8 +99,17 @@ def boxes_from_points(points: np.ndarray, segment: np.ndarray, num_segments: int
 def box_gap(boxes: Boxes) -> np.ndarray:
     """Euclidean distance between every pair of boxes, 0 where they overlap: (..., S, S)."""
     lo, hi = boxes.lo, boxes.hi
-    ahead = lo[..., None, :, :] - hi[..., :, None, :]  # b starts after a ends
-    behind = lo[..., :, None, :] - hi[..., None, :, :]  # a starts after b ends
+    return gap_between(lo[..., :, None, :], hi[..., :, None, :], lo[..., None, :, :],
+                       hi[..., None, :, :])  # fmt: skip
+
+
+def gap_between(
+    a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray, b_hi: np.ndarray
+) -> np.ndarray:
+    """Euclidean distance between boxes a and b (corners (..., 3), broadcast), 0 where they
+    overlap."""
+    ahead = b_lo - a_hi  # b starts after a ends
+    behind = a_lo - b_hi  # a starts after b ends
     sep = np.maximum(0.0, np.maximum(ahead, behind))
     return np.linalg.norm(sep, axis=-1)
 

@@ -51,7 +51,7 @@ from neurosym.planner.geometry import Aim, SceneGeometry, SkillGeometry, skill_g
 from neurosym.planner.placement import REASONS, Outcome, rested_boxes
 from neurosym.planner.strays import without_strays
 from neurosym.planner.successor import Prediction, SuccessorStats, Timer, WorldModel
-from neurosym.relations import LATERAL, lateral_offsets
+from neurosym.relations import LATERAL, gap_between, lateral_offsets
 from neurosym.scene import Scene
 
 #: Share of a relation's probability kept where the predicted boxes contradict it.
@@ -256,8 +256,8 @@ def _disturbed(parent: Prediction, rows: np.ndarray, o: np.ndarray) -> np.ndarra
     on it."""
     lo, hi = parent.lo[rows], parent.hi[rows]
     b = np.arange(len(rows))
-    near = touching(lo, hi, CONTACT_GAP, ~parent.scene.movable)[b, o]
-    near &= parent.scene.movable[None, :]
+    gap = gap_between(lo[b, o][:, None], hi[b, o][:, None], lo, hi)
+    near = (gap <= CONTACT_GAP) & parent.scene.movable[None, :]
     near |= parent.resting_known()[rows] == o[:, None]
     near[b, o] = True
     return near
