@@ -20,6 +20,7 @@ import numpy as np
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, Skill
 from neurosym.planner.free_space import FreeSpace
+from neurosym.planner.hidden_reach import hidden_reach
 from neurosym.planner.placement import Hosts, Outcome, place_batch, push_batch
 from neurosym.planner.proposals import place_proposals, push_proposals
 from neurosym.planner.surfaces import Surfaces
@@ -36,20 +37,27 @@ class SceneGeometry:
 
     ``hosts`` says which parts may enclose or take in an object, ``surfaces``
     where the observed points show a surface, ``free`` where the furniture's
-    points are, ``movable`` (S,) which segments a skill can move at all; all
-    are fixed for the scene and travel with the segments' predicted boxes.
+    points are, ``movable`` (S,) which segments a skill can move at all,
+    ``reach`` (S, 2) how much wider along x and y than its box an object may
+    be, each side, where other segments hid part of it (half what
+    :func:`~neurosym.planner.hidden_reach.hidden_reach` finds over both
+    sides: the skill centres the real object); all are fixed for the scene
+    and travel with the segments' predicted boxes.
     """
 
     hosts: Hosts
     surfaces: Surfaces
     free: FreeSpace
     movable: np.ndarray
+    reach: np.ndarray
 
     @classmethod
     def of(cls, scene: Scene, domain: Domain, movable: np.ndarray) -> SceneGeometry:
         movable = np.asarray(movable, bool)
         hosts = Hosts.of(scene, domain, movable)
-        return cls(hosts, Surfaces.of(scene, movable), FreeSpace.of(scene, movable), movable)
+        surfaces, free = Surfaces.of(scene, movable), FreeSpace.of(scene, movable)
+        reach = hidden_reach(scene, movable, surfaces.view, free).sum(axis=2) / 2.0
+        return cls(hosts, surfaces, free, movable, reach)
 
 
 @dataclass(frozen=True)
@@ -161,7 +169,7 @@ class PlaceGeometry(SkillGeometry):
 
     def judge(self, lo, hi, o, params, scene):
         x, y, z = self.values(params)
-        return place_batch(lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free)
+        return place_batch(lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free, scene.reach)
 
     def land(self, lo, hi, o, params, scene):
         """A uniform height is almost never a release height (the skill reports a drop of

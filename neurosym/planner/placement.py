@@ -451,18 +451,28 @@ def place_batch(
     hosts: Hosts,
     surfaces: Surfaces | None = None,
     free: FreeSpace | None = None,
+    reach: np.ndarray | None = None,
 ) -> Outcome:
     """Per row, whether releasing ``o`` with its bottom-centre at (x, y, z) works, and where.
 
     The skill puts the object where it is told, so the box is exact whatever a
     model predicts about the rest of the scene.  ``surfaces`` and ``free``
     (the furniture's points) refine what the boxes allow; None: boxes only.
+    ``reach`` (S, 2) widens each object's box along x and y on both sides
+    where the camera may have missed part of it (:mod:`neurosym.planner.hidden_reach`):
+    the skill centres the real object at the spot, so a placement must have
+    room for that part too.
     """
     rows = np.arange(len(o))
     bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops, hosts.topless)
     size = hi[rows, o] - lo[rows, o]
     new_lo = np.stack([x - size[:, 0] / 2, y - size[:, 1] / 2, np.maximum(z, bottom)], axis=1)
     spot_lo, spot_hi = _moved(lo, hi, o, new_lo)
+    if reach is not None:
+        widen = np.zeros((len(o), 3))
+        widen[:, :2] = reach[o]
+        spot_lo[rows, o] -= widen
+        spot_hi[rows, o] += widen
     occupied = collides_batch(spot_lo, spot_hi, o, hosts.walls)
     # Released below the top it would rest on, the object is lowered into what is there (a
     # flat object on the aimed support), and the skill stops short of its target.  (Into a

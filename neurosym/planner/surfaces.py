@@ -190,6 +190,11 @@ class Surfaces:
             source,
         )
 
+    @property
+    def view(self) -> View | None:
+        """The depth the camera saw (None: the scene has no camera pose)."""
+        return self.source.view
+
     def surface(self, segment: int) -> np.ndarray:
         """(G, G) the segment's cells of the top surface (none where it is unmapped)."""
         self._make(np.array([segment]))
@@ -822,11 +827,12 @@ class View:
         bins, distance = _direction(pts, eye, heading)
         return cls(eye, heading, bins, distance, np.asarray(scene.segment))
 
-    def hides(self, targets: np.ndarray, among: np.ndarray) -> np.ndarray:
+    def hides(self, targets: np.ndarray, among: np.ndarray, spread: bool = True) -> np.ndarray:
         """(M,) a segment of ``among`` (S,) has points nearer the camera along each target's ray.
 
-        Points within one bin of the ray count, so the gaps between sparse
-        points do not let a hidden spot through.
+        With ``spread``, points within one bin of the ray count, so the gaps
+        between sparse points do not let a hidden spot through; without, only
+        the ray's own bin does, so a spot just past a shadow's edge is seen.
         """
         others = np.asarray(among, bool)[self.segment]
         if not len(targets) or not others.any():
@@ -838,7 +844,7 @@ class View:
         depth = np.full(shape, np.inf)
         np.minimum.at(depth, tuple((src - lo).T), dist)
         nearest = depth
-        for axis in (0, 1):  # the 3x3 minimum, one axis at a time
+        for axis in (0, 1) if spread else ():  # the 3x3 minimum, one axis at a time
             shifted = np.minimum(np.roll(nearest, 1, axis), np.roll(nearest, -1, axis))
             nearest = np.minimum(nearest, shifted)
         a, e = (bins - lo).T
