@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import AbstractContextManager
-from multiprocessing import get_context
+from multiprocessing import active_children, get_context
 from typing import Any, Protocol, TypeVar
 
 from neurosym.errors import NeurosymError
@@ -87,6 +87,7 @@ class Processes:
             return
         if not jobs:
             return
+        before = set(active_children())
         with ProcessPoolExecutor(
             min(self.workers, len(jobs)),
             mp_context=get_context("spawn"),
@@ -94,11 +95,16 @@ class Processes:
             initargs=(fn, shared),
         ) as pool:
             futures = {pool.submit(_run_installed, job): i for i, job in enumerate(jobs)}
+            workers = set(active_children()) - before  # a spawned pool starts them all at once
             try:
                 for future in as_completed(futures):
                     yield futures[future], future.result()
-            except BaseException:  # Ctrl-C, a bad input or the caller stopping: keep what is done
+            except BaseException:  # Ctrl-C, SIGTERM, a bad input or the caller stopping
+                # What is done is the caller's already; the jobs still running are not
+                # worth waiting for, and a worker left running outlives its parent.
                 pool.shutdown(wait=False, cancel_futures=True)
+                for worker in workers:
+                    worker.terminate()
                 raise
 
     def __enter__(self) -> Processes:

@@ -7,8 +7,10 @@ tests/sim/test_sim_collect_ray.py and tests/bench/test_bench_ray.py.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -70,3 +72,48 @@ def test_ray_is_imported_only_for_ray() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+
+
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid``, from /proc."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_sigterm_stops_a_pool_run_its_workers_and_keeps_what_was_done(tmp_path) -> None:
+    out = tmp_path / "tasks"
+    cmd = [sys.executable, "-m", "neurosym", "tasks", "--k", "5", "--n", "60", "--env", "table",
+           "--seed", "7", "--out", str(out), "--workers", "2"]  # fmt: skip
+    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out.is_dir() and any(out.glob("task_*"))) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    workers = _children(run.pid)
+    assert len(workers) >= 2  # the two workers (and the resource tracker)
+    run.send_signal(signal.SIGTERM)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 143
+    assert "neurosym tasks: terminated" in err and "Traceback" not in err
+    time.sleep(1.0)
+    assert not [pid for pid in workers if _alive(pid)]
+    done = sorted(out.glob("task_*"))
+    assert done and not (out / "tasks.json").exists()  # the finished tasks, no index yet
+    assert all((d / "meta.json").is_file() for d in done)

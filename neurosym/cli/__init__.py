@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import copy
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 
@@ -87,11 +89,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the command is, so that it stops as Ctrl-C stops it: its
+    workers stopped, what it finished kept, nothing half-written."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     started = time.monotonic()  # before the sub-commands' imports: they are start-up too
     parser = build_parser()
     args = parser.parse_args(argv)
     args.started = started
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
     try:
         status = int(args.handler(args))
         sys.stdout.flush()  # a closed pipe (`| head`) shows here, not at interpreter exit
@@ -107,6 +120,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"neurosym {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"neurosym {args.command}: terminated", file=sys.stderr)
+        return 143  # 128 + SIGTERM
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover
