@@ -53,8 +53,9 @@ def hidden_reach(
         spots, owner = _side_spots(lo, hi, steps)
         others = np.ones(s, bool)
         others[i] = False
-        # The ray's own bin only: the one-bin spread that keeps sparse points from letting
-        # a hidden spot through would also hide the spots just past a shadow's edge.
+        # The ray's own bin where it holds a point: the one-bin spread that keeps sparse
+        # points from letting a hidden spot through would also hide the spots just past a
+        # shadow's edge, where the camera sees the surface behind them.
         open_ = ~view.hides(spots, others, spread=False)
         near = movable & others & scene.observed
         inside = (spots[:, None] >= boxes.lo[near]) & (spots[:, None] <= boxes.hi[near])

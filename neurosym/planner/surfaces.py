@@ -831,8 +831,10 @@ class View:
         """(M,) a segment of ``among`` (S,) has points nearer the camera along each target's ray.
 
         With ``spread``, points within one bin of the ray count, so the gaps
-        between sparse points do not let a hidden spot through; without, only
-        the ray's own bin does, so a spot just past a shadow's edge is seen.
+        between sparse points do not let a hidden spot through.  Without, the
+        ray's own bin decides where it holds a point (a spot just past a
+        shadow's edge is seen, the surface behind it in view), and its
+        neighbours only where it holds none (a thinned segment's gaps).
         """
         others = np.asarray(among, bool)[self.segment]
         if not len(targets) or not others.any():
@@ -844,9 +846,11 @@ class View:
         depth = np.full(shape, np.inf)
         np.minimum.at(depth, tuple((src - lo).T), dist)
         nearest = depth
-        for axis in (0, 1) if spread else ():  # the 3x3 minimum, one axis at a time
+        for axis in (0, 1):  # the 3x3 minimum, one axis at a time
             shifted = np.minimum(np.roll(nearest, 1, axis), np.roll(nearest, -1, axis))
             nearest = np.minimum(nearest, shifted)
+        if not spread:
+            nearest = np.where(np.isfinite(depth), depth, nearest)
         a, e = (bins - lo).T
         return nearest[a, e] < distance - OCCLUSION_SLACK
 

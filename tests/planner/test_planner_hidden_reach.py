@@ -12,7 +12,7 @@ from surfacekit import EYE, TOP, grid, scene
 from neurosym.planner.geometry import SceneGeometry
 from neurosym.planner.hidden_reach import MAX_REACH, STEP, hidden_reach
 from neurosym.planner.placement import REASONS, place_batch
-from neurosym.scene import Scene
+from neurosym.scene import Scene, limit_points
 
 #: A drawer on the floor of a cabinet: floor at TOP, 10 cm walls 1 cm thick.
 FLOOR = (-0.2, 0.2, 0.3, 0.6)
@@ -126,3 +126,16 @@ def _place(s: Scene, geometry: SceneGeometry, y: float, reach: np.ndarray | None
 def test_the_walk_goes_in_whole_steps():
     steps = reach_of(drawer_scene()) / STEP
     np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)
+
+
+def test_a_thinned_wall_hides_as_much_as_a_dense_one():
+    # Planning thins dense segments (scene.limit_points); the gaps that leaves between the
+    # wall's points are no view past it.
+    s = drawer_scene()
+    low = s.index("low_box")
+    drawer_points = int(s.point_counts[s.index("drawer")])
+    thinned, note = limit_points(s, budget=drawer_points // 4)
+    assert note is not None
+    assert reach_of(s)[low, 1, 0] > 0.05
+    # Within one step: the walk's last spot may meet one furniture point fewer.
+    np.testing.assert_allclose(reach_of(thinned)[low], reach_of(s)[low], atol=STEP + 1e-9)
