@@ -100,11 +100,12 @@ def test_a_push_into_a_turned_wall_is_blocked_and_away_from_it_needs_the_pusher_
 
 
 def cabinet_with_drawer(blocker_x: float) -> Scene:
-    """A cabinet (top on two sides: its box reaches the floor) with a drawer pulled out."""
+    """A cabinet (top on two sides: its box reaches the floor) with a drawer pulled out,
+    its front low enough that the camera sees the box's front face over it."""
     top = grid(-0.3, 0.3, 0.65, 1.05, 0.42)
     sides = [wall(0.65, 1.05, x, 0.0, 0.41)[:, [1, 0, 2]] for x in (-0.3, 0.3)]
     drawer = grid(-0.25, 0.25, 0.40, 0.95, 0.22)
-    front = wall(-0.25, 0.25, 0.40, 0.22, 0.30)
+    front = wall(-0.25, 0.25, 0.40, 0.22, 0.25)
     lo, hi = (blocker_x - 0.03, 0.52, 0.22), (blocker_x + 0.03, 0.58, 0.30)
     return scene({
         "cabinet": ("environment", "support", np.concatenate([top, *sides])),
