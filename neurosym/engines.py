@@ -95,7 +95,7 @@ class Processes:
             initargs=(fn, shared),
         ) as pool:
             futures = {pool.submit(_run_installed, job): i for i, job in enumerate(jobs)}
-            workers = set(active_children()) - before  # a spawned pool starts them all at once
+            workers = set(active_children()) - before  # all started by the last submit
             try:
                 for future in as_completed(futures):
                     yield futures[future], future.result()
