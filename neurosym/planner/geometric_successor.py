@@ -188,7 +188,8 @@ class GeometricSuccessor:
                 valid = outcome.works.copy()
                 i = np.flatnonzero(valid)
                 o = np.asarray(actions.target, int)[i]
-                moved[i] |= _disturbed(parent, rows[i], o)
+                if self.discount:  # only the kept relations below ask what a step disturbed
+                    moved[i] |= _disturbed(parent, rows[i], o)
                 lo[i, o], hi[i, o] = outcome.lo[i], outcome.hi[i]
                 resting = _rest(parent.resting_known()[rows], i, o, outcome.carrier[i])
             pred = Prediction(
