@@ -80,7 +80,7 @@ class EvalConfig:
     loop's step budget from the task set's longest witness.
     """
 
-    model: str | None = "oracle"
+    model: str | None = None
     planner: str = "best-first"
     memory: bool = False
     closed_loop: bool = False
