@@ -22,7 +22,7 @@ from neurosym.lang.domain import Domain, Skill
 from neurosym.planner.free_space import FreeSpace
 from neurosym.planner.hidden_reach import hidden_reach
 from neurosym.planner.placement import Hosts, Outcome, place_batch, push_batch
-from neurosym.planner.proposals import place_proposals, push_proposals
+from neurosym.planner.proposals import Sides, place_proposals, push_proposals
 from neurosym.planner.surfaces import Surfaces
 from neurosym.relations import settle_batch
 from neurosym.scene import Scene
@@ -62,10 +62,12 @@ class SceneGeometry:
 
 @dataclass(frozen=True)
 class Aim:
-    """What proposals aim at: the support chosen, and segments the goal names with the object."""
+    """What proposals aim at: the support chosen, the segments the goal names with the
+    object, and the goal's lateral literals about it (:data:`~neurosym.planner.proposals.Sides`)."""
 
     support: int
     references: tuple[int, ...] = ()
+    sides: Sides = ()
 
 
 class SkillGeometry(ABC):
@@ -162,6 +164,7 @@ class PlaceGeometry(SkillGeometry):
             open_top=bool(hosts.open_tops[s]),
             cells=scene.surfaces.aims(s, lo[s]) if scene.surfaces.mapped[s] else None,
             cell=float(scene.surfaces.cell[s]),
+            sides=aim.sides,
         )
         out = np.zeros((n, len(self.skill.param_names)))
         out[:, self.columns] = q

@@ -47,6 +47,7 @@ from neurosym.planner.replay import reaching
 from neurosym.planner.scoring import Scores, score_prediction
 from neurosym.planner.successor import Prediction, SuccessorStats
 from neurosym.planner.tree import Node, Rejection, SearchTree
+from neurosym.relations import CONVERSE, LATERAL
 from neurosym.scene import Scene
 
 #: Proposals drawn per parameter vector kept (see ``BestFirstSearch._params``).
@@ -153,10 +154,25 @@ class Clock:
         )
 
 
-def goal_references(goal: Goal, target: int) -> tuple[int, ...]:
-    """Segments named together with ``target`` in a goal literal (push aims at them)."""
+def goal_aim(goal: Goal, target: int, support: int) -> Aim:
+    """What proposals for ``target`` on ``support`` aim at: the segments named together
+    with it in a goal literal (push aims at them), and per disjunct the relations its
+    positive literals put it in beside another segment, turned to read from ``target``
+    (``right(r, target)`` as ``("left", r)``)."""
     refs = {a for lit in goal.literals if target in lit.args for a in lit.args if a != target}
-    return tuple(sorted(refs))
+    sides = []
+    for disjunct in goal.disjuncts:
+        mine = []
+        for lit in disjunct:
+            if not lit.positive or lit.predicate not in LATERAL or target not in lit.args:
+                continue
+            a, b = lit.args
+            if a == target and b != target:
+                mine.append((lit.predicate, b))
+            elif b == target:
+                mine.append((CONVERSE[lit.predicate], a))
+        sides.append(tuple(mine))
+    return Aim(support, tuple(sorted(refs)), tuple(sides))
 
 
 class Planner(ABC):
@@ -366,7 +382,7 @@ class BestFirstSearch(Planner):
                 index,
                 skill,
                 c.target,
-                Aim(c.support, goal_references(self.goal, c.target)),
+                goal_aim(self.goal, c.target, c.support),
                 n,
                 self.rng,
                 self.config.uniform_fraction,
