@@ -25,8 +25,8 @@ CONTAINER_RELEASE = 0.015
 #: side: more than the 2 cm by which the planner's boxes must show a lateral relation
 #: for it to be believed (:data:`neurosym.planner.geometric_successor.LATERAL_MARGIN`).
 SIDE_CLEARANCE = 0.03
-#: Share of the aimed placements that go where the goal's lateral literals would hold.
-SIDE_SHARE = 0.5
+#: Every SIDE_STRIDE-th aimed placement goes where the goal's lateral literals would hold.
+SIDE_STRIDE = 2
 
 #: Where the goal puts an object beside others: per disjunct, (relation, reference) pairs
 #: of :data:`neurosym.relations.LATERAL` such as ("left", r) for ``left(object, r)``.
@@ -69,8 +69,8 @@ def place_proposals(
     none of them.
 
     ``sides`` (:data:`Sides`) are the goal's lateral literals about the
-    object: :data:`SIDE_SHARE` of the aimed samples, every other one, go where
-    one disjunct's would hold (:func:`side_region`), so that a plan's
+    object: every :data:`SIDE_STRIDE`-th aimed sample (every other one) goes
+    where one disjunct's would hold (:func:`side_region`), so that a plan's
     placements show them by a clear margin rather than by chance and a hair.
     They come first among equally roomy placements, as the search keeps them.
     """
@@ -83,7 +83,7 @@ def place_proposals(
     regions = [side_region(lo, hi, target, d, s_lo, s_hi) for d in sides]
     regions = [r for r in regions if r is not None]
     if regions:
-        rows = np.arange(0, len(aimed), max(1, round(1 / SIDE_SHARE)))
+        rows = np.arange(0, len(aimed), SIDE_STRIDE)
         region = rng.integers(0, len(regions), size=len(rows))
         for j, (r_lo, r_hi) in enumerate(regions):
             mine = rows[region == j]
