@@ -73,6 +73,8 @@ def place_proposals(
     where one disjunct's would hold (:func:`side_region`), so that a plan's
     placements show them by a clear margin rather than by chance and a hair.
     They come first among equally roomy placements, as the search keeps them.
+    They go only to the ``cells`` placements aim at: a rectangle that holds
+    none of them (beyond the near edge of a top seen edge-on, say) is left out.
     """
     n_wide = int(round(k * uniform_fraction))
     half = (hi[target, :2] - lo[target, :2]) / 2.0
@@ -81,7 +83,7 @@ def place_proposals(
     s_lo, s_hi = np.minimum(s_lo, centre), np.maximum(s_hi, centre)
     aimed = _within(s_lo, s_hi, k - n_wide, cells, cell, rng)
     regions = [side_region(lo, hi, target, d, s_lo, s_hi) for d in sides]
-    regions = [r for r in regions if r is not None]
+    regions = [r for r in regions if r is not None and _holds(cells, *r)]
     if regions:
         rows = np.arange(0, len(aimed), SIDE_STRIDE)
         region = rng.integers(0, len(regions), size=len(rows))
@@ -97,6 +99,12 @@ def place_proposals(
         z[into] = lo[support, 2] + CONTAINER_RELEASE
     low, high = skill.bounds
     return np.clip(np.column_stack([xy, z]), low, high)
+
+
+def _holds(cells: np.ndarray | None, r_lo: np.ndarray, r_hi: np.ndarray) -> bool:
+    """Whether the rectangle [r_lo, r_hi] holds one of the seen surface ``cells`` (N, 2)
+    placements aim at, or the support has no map to say (None)."""
+    return cells is None or bool(np.any(np.all((cells >= r_lo) & (cells <= r_hi), axis=1)))
 
 
 def _within(

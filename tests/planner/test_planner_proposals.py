@@ -89,3 +89,24 @@ def test_the_goal_aims_each_disjunct_from_the_placed_objects_side():
     assert aim.support == names.index("tray")
     assert aim.sides == ((("left", blue), ("front", green)), (("behind", blue),))
     assert set(aim.references) == {blue, green, names.index("tray")}
+
+
+def test_placements_aim_beside_a_reference_only_on_the_surface_they_aim_at():
+    # Seen surface cells (2 cm) only in the table's front half: the rectangle behind the
+    # reference holds none of them (a top seen edge-on aims only near its seen edge).
+    skill = default_domain().skills["pick_place"]
+    xs, ys = np.meshgrid(np.arange(-0.37, 0.38, 0.02), np.arange(0.33, 0.5, 0.02))
+    cells = np.column_stack([xs.ravel(), ys.ravel()])
+    sides = ((("behind", REF),),)
+    rng = np.random.default_rng(3)
+    q = place_proposals(
+        skill, LO, HI, OBJ, TABLE, 400, rng, 0.0, cells=cells, cell=0.02, sides=sides
+    )
+    assert np.all(q[:, 1] <= 0.51)
+    # Cells behind the reference as well: every other placement goes there.
+    more = np.concatenate([cells, [[0.0, 0.75], [0.02, 0.8]]])
+    q = place_proposals(
+        skill, LO, HI, OBJ, TABLE, 400, rng, 0.0, cells=more, cell=0.02, sides=sides
+    )
+    r_lo, r_hi = side_region(LO, HI, OBJ, sides[0], *support_window())
+    assert np.all((q[::2, :2] >= r_lo) & (q[::2, :2] <= r_hi))
