@@ -83,7 +83,7 @@ def place_proposals(
     s_lo, s_hi = np.minimum(s_lo, centre), np.maximum(s_hi, centre)
     aimed = _within(s_lo, s_hi, k - n_wide, cells, cell, rng)
     regions = [side_region(lo, hi, target, d, s_lo, s_hi) for d in sides]
-    regions = [r for r in regions if r is not None and _holds(cells, *r)]
+    regions = [r for r in regions if r is not None and (cells is None or len(_in(cells, *r)))]
     if regions:
         rows = np.arange(0, len(aimed), SIDE_STRIDE)
         region = rng.integers(0, len(regions), size=len(rows))
@@ -101,10 +101,9 @@ def place_proposals(
     return np.clip(np.column_stack([xy, z]), low, high)
 
 
-def _holds(cells: np.ndarray | None, r_lo: np.ndarray, r_hi: np.ndarray) -> bool:
-    """Whether the rectangle [r_lo, r_hi] holds one of the seen surface ``cells`` (N, 2)
-    placements aim at, or the support has no map to say (None)."""
-    return cells is None or bool(np.any(np.all((cells >= r_lo) & (cells <= r_hi), axis=1)))
+def _in(cells: np.ndarray, r_lo: np.ndarray, r_hi: np.ndarray) -> np.ndarray:
+    """The surface cell centres (N, 2) that lie in the rectangle [r_lo, r_hi]."""
+    return cells[np.all((cells >= r_lo) & (cells <= r_hi), axis=1)]
 
 
 def _within(
@@ -118,7 +117,7 @@ def _within(
     """(n, 2) points in the rectangle [r_lo, r_hi], on the seen surface ``cells`` in it if any."""
     points = rng.uniform(r_lo, r_hi, size=(n, 2))
     if cells is not None:
-        fits = cells[np.all((cells >= r_lo) & (cells <= r_hi), axis=1)]
+        fits = _in(cells, r_lo, r_hi)
         if len(fits):
             picks = fits[rng.integers(0, len(fits), size=n)]
             points = np.clip(picks + rng.uniform(-cell / 2, cell / 2, size=(n, 2)), r_lo, r_hi)
