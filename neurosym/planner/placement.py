@@ -461,7 +461,7 @@ def place_batch(
     ``reach`` (S, 2) widens each object's box along x and y on both sides
     where the camera may have missed part of it (:mod:`neurosym.planner.hidden_reach`):
     the skill centres the real object at the spot, so a placement must have
-    room for that part too.
+    room for that part too, and surface under it.
     """
     rows = np.arange(len(o))
     bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops, hosts.topless)
@@ -480,7 +480,8 @@ def place_batch(
     occupied |= _on_carrier_top(hi, carrier, bottom) & (bottom > z + RELEASE_SLACK)
     if free is not None:
         occupied |= free.blocked(spot_lo[rows, o], spot_hi[rows, o])
-    coverage = _coverage(lo, hi, o, carrier, x, y, surfaces)
+    # What the camera may have missed of the object rests on the carrier too.
+    coverage = _coverage(spot_lo, spot_hi, o, carrier, x, y, surfaces)
     reason = _first_failure(
         ("slide_out", slide_out_blocked_batch(lo, hi, o, hosts.walls, free)),
         ("occupied", occupied),

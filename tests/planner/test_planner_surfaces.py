@@ -13,7 +13,7 @@ from surfacekit import TOP, cube, grid, legs, scene
 
 from neurosym.lang.domain import default_domain
 from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
-from neurosym.planner.placement import place_batch
+from neurosym.planner.placement import REASONS, place_batch
 from neurosym.planner.surfaces import (
     AIM_REACH,
     SUPPORT_FRACTION,
@@ -142,20 +142,41 @@ def test_a_cut_out_is_no_surface():
 
 
 def test_a_footprint_partly_over_a_cut_out_works_but_is_crowded():
-    """Half a footprint may hang over a gap (SUPPORT_FRACTION); the search takes spots
-    wholly over the seen surface first (placement.Outcome.crowding)."""
+    """A fifth of a footprint may hang over a gap (SUPPORT_FRACTION), not a quarter: a mesh
+    rests on three points of its hull, and one of them may be over the gap. The search
+    takes spots wholly over the seen surface first (placement.Outcome.crowding)."""
+    s, geometry = _a_box_beside_a_cut_out()
+    b, box = s.boxes(), np.array([s.index("box")])
+    # The 10 cm box's left side at 7.5, 9 and 12 cm; the cut-out ends at 10 cm.
+    for x, reason, crowding in ((0.125, "no_surface", 1), (0.14, "", 1), (0.17, "", 0)):
+        xyz = np.array([x]), np.array([0.6]), np.array([TOP])
+        out = place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces)
+        assert REASONS[out.reason[0]] == reason and out.crowding[0] == crowding
+
+
+def test_what_the_camera_missed_of_an_object_needs_surface_under_it_too():
+    # The box may reach 3 cm past both of its sides along x (hidden_reach): placed with its
+    # seen left side at 9 cm, 1 cm past the cut-out, the real one may hang 4 of 16 cm over.
+    s, geometry = _a_box_beside_a_cut_out()
+    b, box = s.boxes(), np.array([s.index("box")])
+    reach = np.zeros((s.num_segments, 2))
+    reach[box] = (0.03, 0.0)
+    for x, reason in ((0.14, "no_surface"), (0.17, "")):
+        xyz = np.array([x]), np.array([0.6]), np.array([TOP])
+        out = place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces,
+                          reach=reach)  # fmt: skip
+        assert REASONS[out.reason[0]] == reason
+
+
+def _a_box_beside_a_cut_out() -> tuple[Scene, SceneGeometry]:
+    """A desk with a 20 x 20 cm cut-out around (0, 0.6) and a 10 cm box in front of it."""
     hole = lambda x, y: (np.abs(x) < 0.1) & (np.abs(y - 0.6) < 0.1)  # noqa: E731
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
     s = scene({
         "desk": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
         "box": ("object", "box", cube((-0.05, 0.33, TOP), (0.05, 0.43, TOP + 0.1))),
     })  # fmt: skip
-    geometry = SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
-    b, box = s.boxes(), np.array([s.index("box")])
-    for x, crowding in ((0.125, 1), (0.17, 0)):  # the 10 cm box's left side at 7.5, 12 cm
-        xyz = np.array([x]), np.array([0.6]), np.array([TOP])
-        out = place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces)
-        assert out.works[0] and out.crowding[0] == crowding
+    return s, SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
 
 
 def test_a_recessed_basin_is_no_surface_at_the_rim_height():
