@@ -19,11 +19,12 @@ import numpy as np
 
 from neurosym.errors import NeurosymError
 from neurosym.lang.domain import Domain, Skill
+from neurosym.planner.containers import flat_bottomed
 from neurosym.planner.free_space import FreeSpace
 from neurosym.planner.hidden_reach import hidden_reach
 from neurosym.planner.placement import Hosts, Outcome, place_batch, push_batch
 from neurosym.planner.proposals import Sides, place_proposals, push_proposals
-from neurosym.planner.surfaces import Surfaces
+from neurosym.planner.surfaces import FLAT_SUPPORT_FRACTION, SUPPORT_FRACTION, Surfaces
 from neurosym.relations import settle_batch
 from neurosym.scene import Scene
 
@@ -41,8 +42,11 @@ class SceneGeometry:
     ``reach`` (S, 2) how much wider along x and y than its box an object may
     be, each side, where other segments hid part of it (half what
     :func:`~neurosym.planner.hidden_reach.hidden_reach` finds over both
-    sides: the skill centres the real object); all are fixed for the scene
-    and travel with the segments' predicted boxes.
+    sides: the skill centres the real object), ``support`` (S,) the share of
+    each object's footprint that must lie over seen surface for it to rest
+    there (:data:`~neurosym.planner.surfaces.SUPPORT_FRACTION`, less for what
+    stands on a flat bottom); all are fixed for the scene and travel with the
+    segments' predicted boxes.
     """
 
     hosts: Hosts
@@ -50,6 +54,7 @@ class SceneGeometry:
     free: FreeSpace
     movable: np.ndarray
     reach: np.ndarray
+    support: np.ndarray
 
     @classmethod
     def of(cls, scene: Scene, domain: Domain, movable: np.ndarray) -> SceneGeometry:
@@ -57,7 +62,9 @@ class SceneGeometry:
         hosts = Hosts.of(scene, domain, movable)
         surfaces, free = Surfaces.of(scene, movable), FreeSpace.of(scene, movable)
         reach = hidden_reach(scene, movable, surfaces.view, free).sum(axis=2) / 2.0
-        return cls(hosts, surfaces, free, movable, reach)
+        flat = flat_bottomed(scene, domain)
+        support = np.where(flat, FLAT_SUPPORT_FRACTION, SUPPORT_FRACTION)
+        return cls(hosts, surfaces, free, movable, reach, support)
 
 
 @dataclass(frozen=True)
@@ -172,7 +179,9 @@ class PlaceGeometry(SkillGeometry):
 
     def judge(self, lo, hi, o, params, scene):
         x, y, z = self.values(params)
-        return place_batch(lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free, scene.reach)
+        return place_batch(
+            lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free, scene.reach, scene.support
+        )
 
     def land(self, lo, hi, o, params, scene):
         """A uniform height is almost never a release height (the skill reports a drop of
@@ -208,7 +217,7 @@ class PushGeometry(SkillGeometry):
 
     def judge(self, lo, hi, o, params, scene):
         dx, dy = self.values(params)
-        return push_batch(lo, hi, o, dx, dy, scene.hosts, scene.surfaces, scene.free)
+        return push_batch(lo, hi, o, dx, dy, scene.hosts, scene.surfaces, scene.free, scene.support)
 
 
 #: The skills whose geometry the planner knows, by the domain's skill name.

@@ -409,11 +409,16 @@ def _no_surface(
     carrier: np.ndarray,
     bottom: np.ndarray,
     coverage: np.ndarray,
-    fraction: float = SUPPORT_FRACTION,
+    fraction: np.ndarray | float = SUPPORT_FRACTION,
 ) -> np.ndarray:
     """(B,) the object would rest on its carrier's box top where no surface was seen: under
     more than ``1 - fraction`` of its footprint (``coverage``), or under its centre."""
     return _on_carrier_top(hi, carrier, bottom) & (coverage < fraction)
+
+
+def _share(support: np.ndarray | None, o: np.ndarray) -> np.ndarray | float:
+    """Per row, the share of the object's footprint that must lie over seen surface."""
+    return SUPPORT_FRACTION if support is None else support[o]
 
 
 def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> np.ndarray:
@@ -452,6 +457,7 @@ def place_batch(
     surfaces: Surfaces | None = None,
     free: FreeSpace | None = None,
     reach: np.ndarray | None = None,
+    support: np.ndarray | None = None,
 ) -> Outcome:
     """Per row, whether releasing ``o`` with its bottom-centre at (x, y, z) works, and where.
 
@@ -461,7 +467,9 @@ def place_batch(
     ``reach`` (S, 2) widens each object's box along x and y on both sides
     where the camera may have missed part of it (:mod:`neurosym.planner.hidden_reach`):
     the skill centres the real object at the spot, so a placement must have
-    room for that part too, and surface under it.
+    room for that part too, and surface under it.  ``support`` (S,) is the share
+    of each object's footprint that must lie over seen surface (None:
+    :data:`~neurosym.planner.surfaces.SUPPORT_FRACTION` for all).
     """
     rows = np.arange(len(o))
     bottom, carrier = settle_batch(lo, hi, o, x, y, z, hosts.hosts, hosts.open_tops, hosts.topless)
@@ -488,7 +496,7 @@ def place_batch(
         ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls, free)),
         ("drop", z - bottom > DROP_LIMIT),
         ("overhang", ~balanced_batch(lo, hi, carrier, x, y)),
-        ("no_surface", _no_surface(hi, carrier, bottom, coverage)),
+        ("no_surface", _no_surface(hi, carrier, bottom, coverage, _share(support, o))),
     )
     new_lo[:, 2] = bottom
     off_surface = _no_surface(hi, carrier, bottom, coverage, fraction=1.0)
@@ -505,12 +513,14 @@ def push_batch(
     hosts: Hosts,
     surfaces: Surfaces | None = None,
     free: FreeSpace | None = None,
+    support: np.ndarray | None = None,
 ) -> Outcome:
     """Per row, whether sliding ``o`` by (dx, dy) works, and where its box ends.
 
     Along the way the box may not meet more furniture points (``free``) than
     it touched where it started: an object pushed away from a wall is free.
-    The pusher's room behind the object is held to the same rule.
+    The pusher's room behind the object is held to the same rule.  ``support``
+    as in :func:`place_batch`.
     """
     rows = np.arange(len(o))
     d = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
@@ -541,7 +551,7 @@ def push_batch(
         ("pusher_room", no_room),
         ("path_blocked", blocked),
         ("off_support", off),
-        ("no_surface", _no_surface(hi, carrier, bottom, coverage)),
+        ("no_surface", _no_surface(hi, carrier, bottom, coverage, _share(support, o))),
     )
     reason[still] = 0
     return Outcome(reason, end_lo[rows, o], end_hi[rows, o], carrier, np.zeros(len(o), np.int8))

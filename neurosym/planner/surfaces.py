@@ -88,11 +88,13 @@ CELL_PER_SPACING = 1.6
 #: Most cells along one side of a map (a larger segment gets larger cells).
 GRID_MAX = 64
 #: Share of an object's footprint that must lie over surface cells for it to rest there.
-#: A box whose centre is over the surface rests with half of it hanging over a gap, but
-#: a mesh rests on three points of its hull that may lie anywhere under its box, and
-#: tips over the edge when one of them has nothing under it (benchmarks/RESULTS.md,
-#: session 27).
+#: A mesh rests on three points of its hull that may lie anywhere under its box, and tips
+#: over an edge when one of them has nothing under it (benchmarks/RESULTS.md, session 27).
 SUPPORT_FRACTION = 0.8
+#: ... and for an object declared to stand on a bottom as wide as its box
+#: (:data:`~neurosym.planner.containers.FLAT_BOTTOMED`): with its centre over the surface,
+#: half of it may hang over a gap.
+FLAT_SUPPORT_FRACTION = 0.5
 #: How far (metres) an object's centre must lie inside the surface seen around it.
 SUPPORT_MARGIN = 0.01
 #: Directions whose extreme points stand for a cell's surface (an octagon around them).

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -16,6 +17,7 @@ from neurosym.planner.geometry import Aim, SceneGeometry, skill_geometries
 from neurosym.planner.placement import REASONS, place_batch
 from neurosym.planner.surfaces import (
     AIM_REACH,
+    FLAT_SUPPORT_FRACTION,
     SUPPORT_FRACTION,
     TOP_COMPANY,
     Surfaces,
@@ -145,38 +147,57 @@ def test_a_footprint_partly_over_a_cut_out_works_but_is_crowded():
     """A fifth of a footprint may hang over a gap (SUPPORT_FRACTION), not a quarter: a mesh
     rests on three points of its hull, and one of them may be over the gap. The search
     takes spots wholly over the seen surface first (placement.Outcome.crowding)."""
-    s, geometry = _a_box_beside_a_cut_out()
-    b, box = s.boxes(), np.array([s.index("box")])
-    # The 10 cm box's left side at 7.5, 9 and 12 cm; the cut-out ends at 10 cm.
+    s, geometry = _beside_a_cut_out("mesh")
+    # The 10 cm object's left side at 7.5, 9 and 12 cm; the cut-out ends at 10 cm.
     for x, reason, crowding in ((0.125, "no_surface", 1), (0.14, "", 1), (0.17, "", 0)):
-        xyz = np.array([x]), np.array([0.6]), np.array([TOP])
-        out = place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces)
+        out = _put(s, geometry, x)
         assert REASONS[out.reason[0]] == reason and out.crowding[0] == crowding
 
 
+@pytest.mark.parametrize("kind", ["box", "cylinder", "chip"])
+def test_what_stands_on_a_flat_bottom_may_hang_half_over_a_cut_out(kind):
+    s, geometry = _beside_a_cut_out(kind)
+    assert geometry.support[s.index("box")] == FLAT_SUPPORT_FRACTION
+    assert REASONS[_put(s, geometry, 0.125).reason[0]] == ""  # a quarter over the cut-out
+    assert REASONS[_put(s, geometry, 0.09).reason[0]] == "no_surface"  # its centre over it
+
+
+def test_an_object_of_no_declared_type_needs_four_fifths_under_it():
+    s, _ = _beside_a_cut_out("box")
+    s = dataclasses.replace(s, types=None)
+    geometry = SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
+    assert (geometry.support == SUPPORT_FRACTION).all()
+    assert REASONS[_put(s, geometry, 0.125).reason[0]] == "no_surface"
+
+
 def test_what_the_camera_missed_of_an_object_needs_surface_under_it_too():
-    # The box may reach 3 cm past both of its sides along x (hidden_reach): placed with its
+    # The mesh may reach 3 cm past both of its sides along x (hidden_reach): placed with its
     # seen left side at 9 cm, 1 cm past the cut-out, the real one may hang 4 of 16 cm over.
-    s, geometry = _a_box_beside_a_cut_out()
-    b, box = s.boxes(), np.array([s.index("box")])
+    s, geometry = _beside_a_cut_out("mesh")
     reach = np.zeros((s.num_segments, 2))
-    reach[box] = (0.03, 0.0)
-    for x, reason in ((0.14, "no_surface"), (0.17, "")):
-        xyz = np.array([x]), np.array([0.6]), np.array([TOP])
-        out = place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces,
-                          reach=reach)  # fmt: skip
-        assert REASONS[out.reason[0]] == reason
+    reach[s.index("box")] = (0.03, 0.0)
+    assert REASONS[_put(s, geometry, 0.14, reach).reason[0]] == "no_surface"
+    assert REASONS[_put(s, geometry, 0.17, reach).reason[0]] == ""
 
 
-def _a_box_beside_a_cut_out() -> tuple[Scene, SceneGeometry]:
-    """A desk with a 20 x 20 cm cut-out around (0, 0.6) and a 10 cm box in front of it."""
+def _beside_a_cut_out(kind: str) -> tuple[Scene, SceneGeometry]:
+    """A desk with a 20 x 20 cm cut-out around (0, 0.6), and a 10 cm object of the declared
+    type ``kind`` in front of it."""
     hole = lambda x, y: (np.abs(x) < 0.1) & (np.abs(y - 0.6) < 0.1)  # noqa: E731
     top = grid(-0.4, 0.4, 0.3, 0.9, TOP, keep=lambda x, y: ~hole(x, y))
     s = scene({
         "desk": ("environment", "support", np.concatenate([top, legs(-0.4, 0.4, 0.3, 0.9)])),
-        "box": ("object", "box", cube((-0.05, 0.33, TOP), (0.05, 0.43, TOP + 0.1))),
+        "box": ("object", kind, cube((-0.05, 0.33, TOP), (0.05, 0.43, TOP + 0.1))),
     })  # fmt: skip
     return s, SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
+
+
+def _put(s: Scene, geometry: SceneGeometry, x: float, reach: np.ndarray | None = None):
+    """The outcome of releasing the object on the desk with its bottom-centre at (x, 0.6)."""
+    b, box = s.boxes(), np.array([s.index("box")])
+    xyz = np.array([x]), np.array([0.6]), np.array([TOP])
+    return place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces,
+                       reach=reach, support=geometry.support)  # fmt: skip
 
 
 def test_a_recessed_basin_is_no_surface_at_the_rim_height():
