@@ -33,26 +33,24 @@ def may_contain(scene: Scene, domain: Domain) -> np.ndarray:
 
 def known_containers(scene: Scene, domain: Domain) -> np.ndarray:
     """(S,) true for segments the scene declares to be containers (open at the top)."""
-    if scene.types is None or "container" not in domain.types:
-        return np.zeros(scene.num_segments, bool)
-    return np.array(
-        [bool(t) and t in domain.types and domain.is_subtype(t, "container") for t in scene.types]
-    )
+    return _declared(scene, domain, ("container",))
 
 
 def frames(scene: Scene, domain: Domain) -> np.ndarray:
     """(S,) true for segments the scene declares to be frames: no surface on their box top."""
-    if scene.types is None or "frame" not in domain.types:
-        return np.zeros(scene.num_segments, bool)
-    return np.array(
-        [bool(t) and t in domain.types and domain.is_subtype(t, "frame") for t in scene.types]
-    )
+    return _declared(scene, domain, ("frame",))
 
 
 def flat_bottomed(scene: Scene, domain: Domain) -> np.ndarray:
     """(S,) true for segments the scene declares to stand on a bottom as wide as their box
     (:data:`FLAT_BOTTOMED`)."""
-    known = [t for t in FLAT_BOTTOMED if t in domain.types]
+    return _declared(scene, domain, FLAT_BOTTOMED)
+
+
+def _declared(scene: Scene, domain: Domain, parents: tuple[str, ...]) -> np.ndarray:
+    """(S,) true for segments whose declared type is one of ``parents`` (those the domain
+    declares) or a subtype of one."""
+    known = [t for t in parents if t in domain.types]
     if scene.types is None or not known:
         return np.zeros(scene.num_segments, bool)
     return np.array(
