@@ -111,6 +111,10 @@ def test_collection_on_ray_resumes_locally_and_the_other_way_round(
     assert ray.is_initialized()  # a session the caller started is left to the caller
 
 
+# Slow: on Ray 2.61 a retry after a worker's death can abort the driver (pytest with it)
+# on Ray's own check "Tried to complete task that was not pending" (task_manager.cc), with
+# no report: 1 of 5 default runs in session 27.  `make test-slow` runs it.
+@pytest.mark.slow
 def test_a_killed_worker_is_run_again_and_its_shard_written_once(
     cluster, local_shards, tmp_path, monkeypatch
 ) -> None:
