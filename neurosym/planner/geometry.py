@@ -42,7 +42,7 @@ class SceneGeometry:
     ``reach`` (S, 2) how much wider along x and y than its box an object may
     be, each side, where other segments hid part of it (half what
     :func:`~neurosym.planner.hidden_reach.hidden_reach` finds over both
-    sides: the skill centres the real object), ``support`` (S,) the share of
+    sides: the skill centres the real object), ``rest_share`` (S,) the share of
     each object's footprint that must lie over seen surface for it to rest
     there (:data:`~neurosym.planner.surfaces.SUPPORT_FRACTION`, less for what
     stands on a flat bottom); all are fixed for the scene and travel with the
@@ -54,7 +54,7 @@ class SceneGeometry:
     free: FreeSpace
     movable: np.ndarray
     reach: np.ndarray
-    support: np.ndarray
+    rest_share: np.ndarray
 
     @classmethod
     def of(cls, scene: Scene, domain: Domain, movable: np.ndarray) -> SceneGeometry:
@@ -63,8 +63,8 @@ class SceneGeometry:
         surfaces, free = Surfaces.of(scene, movable), FreeSpace.of(scene, movable)
         reach = hidden_reach(scene, movable, surfaces.view, free).sum(axis=2) / 2.0
         flat = flat_bottomed(scene, domain)
-        support = np.where(flat, FLAT_SUPPORT_FRACTION, SUPPORT_FRACTION)
-        return cls(hosts, surfaces, free, movable, reach, support)
+        rest_share = np.where(flat, FLAT_SUPPORT_FRACTION, SUPPORT_FRACTION)
+        return cls(hosts, surfaces, free, movable, reach, rest_share)
 
 
 @dataclass(frozen=True)
@@ -180,8 +180,9 @@ class PlaceGeometry(SkillGeometry):
     def judge(self, lo, hi, o, params, scene):
         x, y, z = self.values(params)
         return place_batch(
-            lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free, scene.reach, scene.support
-        )
+            lo, hi, o, x, y, z, scene.hosts, scene.surfaces, scene.free, scene.reach,
+            scene.rest_share,
+        )  # fmt: skip
 
     def land(self, lo, hi, o, params, scene):
         """A uniform height is almost never a release height (the skill reports a drop of
@@ -217,7 +218,9 @@ class PushGeometry(SkillGeometry):
 
     def judge(self, lo, hi, o, params, scene):
         dx, dy = self.values(params)
-        return push_batch(lo, hi, o, dx, dy, scene.hosts, scene.surfaces, scene.free, scene.support)
+        return push_batch(
+            lo, hi, o, dx, dy, scene.hosts, scene.surfaces, scene.free, scene.rest_share
+        )
 
 
 #: The skills whose geometry the planner knows, by the domain's skill name.

@@ -416,9 +416,9 @@ def _no_surface(
     return _on_carrier_top(hi, carrier, bottom) & (coverage < fraction)
 
 
-def _share(support: np.ndarray | None, o: np.ndarray) -> np.ndarray | float:
+def _share(rest_share: np.ndarray | None, o: np.ndarray) -> np.ndarray | float:
     """Per row, the share of the object's footprint that must lie over seen surface."""
-    return SUPPORT_FRACTION if support is None else support[o]
+    return SUPPORT_FRACTION if rest_share is None else rest_share[o]
 
 
 def _on_carrier_top(hi: np.ndarray, carrier: np.ndarray, bottom: np.ndarray) -> np.ndarray:
@@ -457,7 +457,7 @@ def place_batch(
     surfaces: Surfaces | None = None,
     free: FreeSpace | None = None,
     reach: np.ndarray | None = None,
-    support: np.ndarray | None = None,
+    rest_share: np.ndarray | None = None,
 ) -> Outcome:
     """Per row, whether releasing ``o`` with its bottom-centre at (x, y, z) works, and where.
 
@@ -467,7 +467,7 @@ def place_batch(
     ``reach`` (S, 2) widens each object's box along x and y on both sides
     where the camera may have missed part of it (:mod:`neurosym.planner.hidden_reach`):
     the skill centres the real object at the spot, so a placement must have
-    room for that part too, and surface under it.  ``support`` (S,) is the share
+    room for that part too, and surface under it.  ``rest_share`` (S,) is the share
     of each object's footprint that must lie over seen surface (None:
     :data:`~neurosym.planner.surfaces.SUPPORT_FRACTION` for all).
     """
@@ -496,7 +496,7 @@ def place_batch(
         ("corridor", corridor_blocked_batch(spot_lo, spot_hi, o, hosts.walls, free)),
         ("drop", z - bottom > DROP_LIMIT),
         ("overhang", ~balanced_batch(lo, hi, carrier, x, y)),
-        ("no_surface", _no_surface(hi, carrier, bottom, coverage, _share(support, o))),
+        ("no_surface", _no_surface(hi, carrier, bottom, coverage, _share(rest_share, o))),
     )
     new_lo[:, 2] = bottom
     off_surface = _no_surface(hi, carrier, bottom, coverage, fraction=1.0)
@@ -513,13 +513,13 @@ def push_batch(
     hosts: Hosts,
     surfaces: Surfaces | None = None,
     free: FreeSpace | None = None,
-    support: np.ndarray | None = None,
+    rest_share: np.ndarray | None = None,
 ) -> Outcome:
     """Per row, whether sliding ``o`` by (dx, dy) works, and where its box ends.
 
     Along the way the box may not meet more furniture points (``free``) than
     it touched where it started: an object pushed away from a wall is free.
-    The pusher's room behind the object is held to the same rule.  ``support``
+    The pusher's room behind the object is held to the same rule.  ``rest_share``
     as in :func:`place_batch`.
     """
     rows = np.arange(len(o))
@@ -551,7 +551,7 @@ def push_batch(
         ("pusher_room", no_room),
         ("path_blocked", blocked),
         ("off_support", off),
-        ("no_surface", _no_surface(hi, carrier, bottom, coverage, _share(support, o))),
+        ("no_surface", _no_surface(hi, carrier, bottom, coverage, _share(rest_share, o))),
     )
     reason[still] = 0
     return Outcome(reason, end_lo[rows, o], end_hi[rows, o], carrier, np.zeros(len(o), np.int8))

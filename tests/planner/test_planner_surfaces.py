@@ -157,7 +157,7 @@ def test_a_footprint_partly_over_a_cut_out_works_but_is_crowded():
 @pytest.mark.parametrize("kind", ["box", "cylinder", "chip"])
 def test_what_stands_on_a_flat_bottom_may_hang_half_over_a_cut_out(kind):
     s, geometry = _beside_a_cut_out(kind)
-    assert geometry.support[s.index("box")] == FLAT_SUPPORT_FRACTION
+    assert geometry.rest_share[s.index("box")] == FLAT_SUPPORT_FRACTION
     assert REASONS[_put(s, geometry, 0.125).reason[0]] == ""  # a quarter over the cut-out
     assert REASONS[_put(s, geometry, 0.09).reason[0]] == "no_surface"  # its centre over it
 
@@ -166,7 +166,7 @@ def test_an_object_of_no_declared_type_needs_four_fifths_under_it():
     s, _ = _beside_a_cut_out("box")
     s = dataclasses.replace(s, types=None)
     geometry = SceneGeometry.of(s, default_domain(), np.array([k == "object" for k in s.kind]))
-    assert (geometry.support == SUPPORT_FRACTION).all()
+    assert (geometry.rest_share == SUPPORT_FRACTION).all()
     assert REASONS[_put(s, geometry, 0.125).reason[0]] == "no_surface"
 
 
@@ -197,7 +197,7 @@ def _put(s: Scene, geometry: SceneGeometry, x: float, reach: np.ndarray | None =
     b, box = s.boxes(), np.array([s.index("box")])
     xyz = np.array([x]), np.array([0.6]), np.array([TOP])
     return place_batch(b.lo[None], b.hi[None], box, *xyz, geometry.hosts, geometry.surfaces,
-                       reach=reach, support=geometry.support)  # fmt: skip
+                       reach=reach, rest_share=geometry.rest_share)  # fmt: skip
 
 
 def test_a_recessed_basin_is_no_surface_at_the_rim_height():
